@@ -1,0 +1,27 @@
+// copper.distance(): the scene's field at a list of points.
+
+#include "scene.wgsl"
+
+struct FieldParams {
+    count: u32,
+    row: u32,     // invocations per row of the 2D dispatch
+    _pad0: u32,
+    _pad1: u32,
+}
+
+@group(0) @binding(2) var<uniform> field: FieldParams;
+@group(0) @binding(3) var<storage, read> points: array<f32>;        // x, y, z per point
+@group(0) @binding(4) var<storage, read_write> out_sample: array<vec4f>;  // d, r, g, b
+@group(0) @binding(5) var<storage, read_write> out_id: array<i32>;
+
+@compute @workgroup_size(64)
+fn eval_points(@builtin(global_invocation_id) gid: vec3u) {
+    let i = gid.x + gid.y * field.row;
+    if (i >= field.count) {
+        return;
+    }
+    let p = vec3f(points[3u * i], points[3u * i + 1u], points[3u * i + 2u]);
+    let s = scene_sample(p);
+    out_sample[i] = vec4f(s.d, s.color);
+    out_id[i] = s.id;
+}

@@ -1,0 +1,50 @@
+// The fold operators with colour and id blending; twins of copper/sdf/operators.py.
+// k = 0 is the hard operator, k > 0 the original's polynomial smooth one, whose weight also mixes colours.
+
+const FAR: f32 = 1e10;
+const OP_UNION: i32 = 0;
+const OP_SUBTRACT: i32 = 1;
+const OP_INTERSECT: i32 = 2;
+
+struct Sample {
+    d: f32,
+    color: vec3f,
+    id: i32,
+}
+
+fn empty_sample() -> Sample {
+    return Sample(FAR, vec3f(0.0), -1);
+}
+
+// Combines the running result a with the next node's b.
+fn fold(a: Sample, b_in: Sample, op: i32, k: f32) -> Sample {
+    var d2 = b_in.d;
+    if (op == OP_SUBTRACT) {
+        d2 = -d2;
+    }
+    let d1 = a.d;
+    var d: f32;
+    var w: f32;        // weight of b
+    var take_b: bool;
+    if (k <= 0.0) {
+        if (op == OP_UNION) {
+            take_b = d2 < d1;
+        } else {
+            take_b = d2 > d1;
+        }
+        d = select(d1, d2, take_b);
+        w = select(0.0, 1.0, take_b);
+    } else {
+        var h: f32;
+        if (op == OP_UNION) {
+            h = clamp(0.5 + 0.5 * (d2 - d1) / k, 0.0, 1.0);
+            d = d2 + (d1 - d2) * h - k * h * (1.0 - h);
+        } else {
+            h = clamp(0.5 - 0.5 * (d2 - d1) / k, 0.0, 1.0);
+            d = d2 + (d1 - d2) * h + k * h * (1.0 - h);
+        }
+        w = 1.0 - h;
+        take_b = w > 0.5;
+    }
+    return Sample(d, a.color + (b_in.color - a.color) * w, select(a.id, b_in.id, take_b));
+}

@@ -1,0 +1,11 @@
+"""The model: nodes, transforms, settings and scene files. Plain data with validation; no GPU, no GUI."""
+
+from .errors import SceneError
+from .files import load, save
+from .model import MAX_DEPTH, Camera, Light, RenderSettings, Scene
+from .nodes import (OPS, PRIMITIVES, Box, Capsule, Cone, Cylinder, Ellipsoid, Group, Node, Primitive,
+                    RoundBox, Sphere, Torus)
+
+__all__ = ["SceneError", "load", "save", "MAX_DEPTH", "Camera", "Light", "RenderSettings", "Scene", "OPS",
+           "PRIMITIVES", "Box", "Capsule", "Cone", "Cylinder", "Ellipsoid", "Group", "Node", "Primitive",
+           "RoundBox", "Sphere", "Torus"]

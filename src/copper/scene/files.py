@@ -1,0 +1,384 @@
+"""Reading and writing scene files: ``*.copper.json`` (this project's) and ``*.copper`` (the original's).
+
+Loading either reads the whole file, checks everything and only then returns a scene, so a bad file
+never yields half a scene; every problem is a :class:`SceneError` that names the file, the line or field,
+and the reason. Saving builds the whole text first and then writes it atomically (temporary file, fsync,
+rename), so a crash never leaves a half-written file.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+import warnings
+from pathlib import Path
+from typing import Any
+
+from .errors import SceneError
+from .model import Camera, Light, RenderSettings, Scene
+from .nodes import PRIMITIVES, Cone, Cylinder, Group, Node, Primitive, Sphere, Box
+
+FORMAT = "copper-scene"
+VERSION = 1
+MAX_FILE_BYTES = 64 * 1024 * 1024
+ORIGINAL_HEADER = "# Copper Scene File v1.0"
+
+# The original's operators and the (op, k) they mean; its smooth operators all use k = 0.6.
+ORIGINAL_K = 0.6
+ORIGINAL_OPS = {
+    "union": ("union", 0.0),
+    "subtract": ("subtract", 0.0),
+    "smoothunion": ("union", ORIGINAL_K),
+    "smoothsubtract": ("subtract", ORIGINAL_K),
+    "intersection": ("intersect", ORIGINAL_K),
+}
+
+
+# ---------------------------------------------------------------------------------------------------
+# public entry points
+
+
+def load(path: str | os.PathLike) -> Scene:
+    """Read a ``.copper.json`` or ``.copper`` file."""
+    path = Path(path)
+    text = _read_text(path)
+    if path.name.endswith(".copper"):
+        return parse_original(text, str(path))
+    return parse_json(text, str(path))
+
+
+def save(scene: Scene, path: str | os.PathLike) -> Path:
+    """Write ``scene`` to ``path``; the format follows the extension (``.copper`` or JSON)."""
+    path = Path(path)
+    if not isinstance(scene, Scene):
+        raise TypeError(f"expected a Scene, got {type(scene).__name__}")
+    text = format_original(scene, str(path)) if path.name.endswith(".copper") else dumps(scene)
+    write_atomic(path, text.encode("utf-8"))
+    return path
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` to a temporary file beside ``path``, flush it to disk, then rename it over ``path``."""
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise SceneError(f"{path}: cannot write: folder {folder} does not exist")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    except OSError as e:
+        raise SceneError(f"{path}: cannot write: {e.strerror or e}") from None
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except OSError as e:
+        _unlink(tmp)
+        raise SceneError(f"{path}: cannot write: {e.strerror or e}") from None
+    except BaseException:
+        _unlink(tmp)
+        raise
+
+
+def _unlink(p: str) -> None:
+    try:
+        os.unlink(p)
+    except OSError:
+        pass
+
+
+def _read_text(path: Path) -> str:
+    try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise SceneError(f"{path}: file is {size / 2**20:.0f} MiB; scene files are at most "
+                             f"{MAX_FILE_BYTES // 2**20} MiB")
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise SceneError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise SceneError(f"{path}: is a folder, not a scene file") from None
+    except OSError as e:
+        raise SceneError(f"{path}: cannot read: {e.strerror or e}") from None
+    if b"\x00" in data:
+        offset = data.index(b"\x00")
+        raise SceneError(f"{path}: binary data (a NUL byte at offset {offset}); not a scene file")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data[: e.start].count(b"\n") + 1
+        raise SceneError(f"{path}: line {line}: not UTF-8 text (byte 0x{data[e.start]:02x} at offset {e.start})") from None
+
+
+# ---------------------------------------------------------------------------------------------------
+# JSON
+
+
+def to_dict(scene: Scene) -> dict[str, Any]:
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "floor": scene.floor,
+        "light": _plain(scene.light.field_values()),
+        "camera": _plain(scene.camera.field_values()),
+        "render": _plain(scene.render.field_values()),
+        "root": _node_dict(scene.root),
+    }
+
+
+def dumps(scene: Scene) -> str:
+    scene.validate()
+    return json.dumps(to_dict(scene), indent=1, allow_nan=False) + "\n"
+
+
+def _plain(values: dict[str, Any]) -> dict[str, Any]:
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}
+
+
+def _node_dict(node: Node) -> dict[str, Any]:
+    d: dict[str, Any] = {"type": node.kind, **_plain(node.field_values())}
+    if isinstance(node, Group):
+        d["children"] = [_node_dict(c) for c in node.children]
+    return d
+
+
+def _reject_constant(name: str):
+    raise ValueError(f"{name} is not a number a scene may hold")
+
+
+def parse_json(text: str, source: str = "<string>") -> Scene:
+    """Build a scene from the text of a ``.copper.json`` file."""
+    try:
+        data = json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as e:
+        raise SceneError(f"{source}: line {e.lineno}, column {e.colno}: invalid JSON: {e.msg}") from None
+    except ValueError as e:  # NaN / Infinity literals
+        raise SceneError(f"{source}: invalid JSON: {e}") from None
+    except RecursionError:
+        raise SceneError(f"{source}: invalid JSON: nested too deeply") from None
+    return from_dict(data, source)
+
+
+def from_dict(data: Any, source: str = "<dict>") -> Scene:
+    if not isinstance(data, dict):
+        raise SceneError(f"{source}: expected a JSON object at the top, got {_json_type(data)}")
+    if data.get("format") != FORMAT:
+        raise SceneError(f"{source}: format: expected \"{FORMAT}\", got {data.get('format')!r}; "
+                         f"not a Copper scene file")
+    version = data.get("version")
+    if version != VERSION:
+        raise SceneError(f"{source}: version: this Copper reads version {VERSION}, the file has {version!r}")
+    _no_unknown(data, {"format", "version", "floor", "light", "camera", "render", "root"}, source, "")
+    if "root" not in data:
+        raise SceneError(f"{source}: root: missing")
+    try:
+        root = _build_node(data["root"], source, "root")
+        if not isinstance(root, Group):
+            raise SceneError(f"{source}: root: must be a group, got type {root.kind!r}")
+        scene = Scene(
+            root,
+            floor=_field(data, "floor", True, source, "floor"),
+            light=_settings(Light, data.get("light", {}), source, "light"),
+            camera=_settings(Camera, data.get("camera", {}), source, "camera"),
+            render=_settings(RenderSettings, data.get("render", {}), source, "render"),
+        )
+    except RecursionError:
+        raise SceneError(f"{source}: root: groups nested too deeply") from None
+    except SceneError as e:
+        if str(e).startswith(source):
+            raise
+        raise SceneError(f"{source}: {e}", field=e.field) from None
+    return scene
+
+
+def _json_type(v: Any) -> str:
+    return {dict: "an object", list: "a list", str: "a string", bool: "true/false", int: "a number",
+            float: "a number", type(None): "null"}.get(type(v), type(v).__name__)
+
+
+def _no_unknown(d: dict, known: set[str], source: str, path: str) -> None:
+    extra = sorted(set(d) - known)
+    if extra:
+        where = f"{path}." if path else ""
+        raise SceneError(f"{source}: {where}{extra[0]}: unknown field (known: {', '.join(sorted(known))})")
+
+
+def _field(d: dict, name: str, default: Any, source: str, path: str) -> Any:
+    v = d.get(name, default)
+    if isinstance(default, bool) and not isinstance(v, bool):
+        raise SceneError(f"{source}: {path}: must be true or false, got {_json_type(v)}")
+    return v
+
+
+def _settings(cls, d: Any, source: str, path: str):
+    if not isinstance(d, dict):
+        raise SceneError(f"{source}: {path}: expected an object, got {_json_type(d)}")
+    _no_unknown(d, set(cls.FIELDS), source, path)
+    try:
+        return cls(**d)
+    except SceneError as e:
+        raise SceneError(f"{source}: {path}.{e.field}: {_reason(e)}", field=e.field) from None
+
+
+def _reason(e: SceneError) -> str:
+    """The reason part of a field error ('camera: fov must be ...' -> 'must be ...')."""
+    msg = str(e)
+    if e.field and f" {e.field} " in msg:
+        return msg.split(f" {e.field} ", 1)[1]
+    return msg
+
+
+def _build_node(d: Any, source: str, path: str) -> Node:
+    if not isinstance(d, dict):
+        raise SceneError(f"{source}: {path}: expected a node object, got {_json_type(d)}")
+    kind = d.get("type")
+    if kind == "group":
+        cls: type[Node] = Group
+    elif kind in PRIMITIVES:
+        cls = PRIMITIVES[kind]
+    else:
+        known = ", ".join(["group", *PRIMITIVES])
+        raise SceneError(f"{source}: {path}.type: unknown node type {kind!r} (known: {known})")
+    values = {k: v for k, v in d.items() if k not in ("type", "children")}
+    _no_unknown(values, set(cls.FIELDS), source, path)
+    children = []
+    if cls is Group:
+        raw = d.get("children", [])
+        if not isinstance(raw, list):
+            raise SceneError(f"{source}: {path}.children: expected a list, got {_json_type(raw)}")
+        children = [_build_node(c, source, f"{path}.children[{i}]") for i, c in enumerate(raw)]
+    elif "children" in d:
+        raise SceneError(f"{source}: {path}.children: a {kind} has no children")
+    try:
+        node = cls(**values)
+    except SceneError as e:
+        raise SceneError(f"{source}: {path}.{e.field}: {_reason(e)}", field=e.field) from None
+    if isinstance(node, Group):
+        node.children = children
+    return node
+
+
+# ---------------------------------------------------------------------------------------------------
+# the original's .copper text format
+
+_ORIGINAL_SIZES = {"sphere": 1, "box": 3, "cylinder": 2, "cone": 3}
+
+
+def parse_original(text: str, source: str = "<string>") -> Scene:
+    """Build a scene from the original's ``.copper`` v1.0 text (with cone and cylinder sizes)."""
+    lines = text.splitlines()
+    numbered = [(i + 1, ln.strip()) for i, ln in enumerate(lines)]
+    body = [(n, ln) for n, ln in numbered if ln]
+    if not body or not body[0][1].startswith("# Copper Scene File"):
+        raise SceneError(f"{source}: line 1: expected the header '{ORIGINAL_HEADER}'")
+    if body[0][1] != ORIGINAL_HEADER:
+        raise SceneError(f"{source}: line {body[0][0]}: unsupported version '{body[0][1][2:]}'; "
+                         f"this Copper reads v1.0")
+    if len(body) < 2:
+        raise SceneError(f"{source}: line 2: missing the line 'objects <N>'")
+    n_line, count_line = body[1]
+    parts = count_line.split()
+    if len(parts) != 2 or parts[0] != "objects" or not parts[1].isdigit():
+        raise SceneError(f"{source}: line {n_line}: expected 'objects <N>', got {count_line[:60]!r}")
+    count = int(parts[1])
+    rows = [(n, ln) for n, ln in body[2:] if not ln.startswith("#")]
+    if len(rows) != count:
+        raise SceneError(f"{source}: line {n_line}: the file says {count} objects but holds {len(rows)}")
+    nodes, ids = [], set()
+    for n, ln in rows:
+        node = _original_object(ln, f"{source}: line {n}")
+        if node.id in ids:
+            raise SceneError(f"{source}: line {n}: id {node.id} is used twice")
+        ids.add(node.id)
+        nodes.append(node)
+    return Scene(Group(children=nodes, name="Scene"))
+
+
+def _number(tok: str, where: str, what: str) -> float:
+    try:
+        v = float(tok)
+    except ValueError:
+        raise SceneError(f"{where}: {what}: expected a number, got {tok[:40]!r}") from None
+    if not math.isfinite(v):
+        raise SceneError(f"{where}: {what}: must be finite, got {tok!r}")
+    return v
+
+
+def _original_object(line: str, where: str) -> Primitive:
+    tok = line.split()
+    kind = tok[0]
+    if kind not in _ORIGINAL_SIZES:
+        raise SceneError(f"{where}: unknown object type {kind[:40]!r} (known: {', '.join(_ORIGINAL_SIZES)})")
+    n_sizes = _ORIGINAL_SIZES[kind]
+    sizeless = kind in ("cylinder", "cone") and len(tok) == 9  # as the original wrote them
+    if len(tok) != 9 + n_sizes and not sizeless:
+        raise SceneError(f"{where}: a {kind} line has {9 + n_sizes} values "
+                         f"(type, x y z, {n_sizes} size{'s' if n_sizes > 1 else ''}, r g b, operation, id); "
+                         f"got {len(tok)}")
+    pos = [_number(t, where, a) for t, a in zip(tok[1:4], "xyz")]
+    sizes = [] if sizeless else [_number(t, where, f"size {i + 1}") for i, t in enumerate(tok[4:4 + n_sizes])]
+    rest = tok[4 + len(sizes):]
+    rgb = [_number(t, where, c) for t, c in zip(rest[0:3], ("r", "g", "b"))]
+    op_name, id_tok = rest[3], rest[4]
+    if op_name not in ORIGINAL_OPS:
+        raise SceneError(f"{where}: unknown operation {op_name[:40]!r} (known: {', '.join(ORIGINAL_OPS)})")
+    op, k = ORIGINAL_OPS[op_name]
+    try:
+        node_id = int(id_tok)
+    except ValueError:
+        raise SceneError(f"{where}: id: expected an integer, got {id_tok[:40]!r}") from None
+    if node_id < 0:
+        raise SceneError(f"{where}: id: must be >= 0, got {node_id}")
+    common = dict(position=pos, color=rgb, op=op, k=k, id=node_id if node_id > 0 else None)
+    try:
+        if kind == "sphere":
+            return Sphere(radius=sizes[0], **common)
+        if kind == "box":
+            return Box(size=sizes, **common)
+        if sizeless:
+            warnings.warn(f"{where}: {kind} without sizes (written by the original Copper); "
+                          f"using the defaults", stacklevel=4)
+            return (Cylinder if kind == "cylinder" else Cone)(**common)
+        if kind == "cylinder":
+            return Cylinder(radius=sizes[0], height=sizes[1], **common)
+        h, a, b = sizes
+        return Cone(height=h, radius=h * a / b, **common)
+    except SceneError as e:
+        raise SceneError(f"{where}: {kind} {e.field}: {_reason(e)}", field=e.field) from None
+
+
+def format_original(scene: Scene, source: str = "<string>") -> str:
+    """The ``.copper`` text of ``scene``; refuses what that format cannot hold."""
+    scene.validate()
+    root = scene.root
+    if not root.has_identity_transform() or not root.visible:
+        raise SceneError(f"{source}: the .copper format cannot hold a moved, rotated, scaled or hidden root; "
+                         f"save as .copper.json")
+    out = [ORIGINAL_HEADER, f"objects {len(root.children)}"]
+    to_name = {v: k for k, v in ORIGINAL_OPS.items()}
+    for node in root.children:
+        label = f"{source}: node '{node.name}' (id {node.id})"
+        if not isinstance(node, (Sphere, Box, Cylinder, Cone)):
+            raise SceneError(f"{label}: the .copper format holds only spheres, boxes, cylinders and cones "
+                             f"in one flat list, not a {node.kind}; save as .copper.json")
+        if node.rotation != (1.0, 0.0, 0.0, 0.0) or node.scale != 1.0:
+            raise SceneError(f"{label}: the .copper format has no rotation or scale; save as .copper.json")
+        if not node.visible:
+            raise SceneError(f"{label}: the .copper format has no hidden objects; save as .copper.json")
+        if (node.op, node.k) not in to_name:
+            raise SceneError(f"{label}: the .copper format has {node.op} only with k = "
+                             f"{' or '.join(str(k) for o, k in ORIGINAL_OPS.values() if o == node.op)}, "
+                             f"not k = {node.k:g}; save as .copper.json")
+        if isinstance(node, Sphere):
+            sizes = [node.radius]
+        elif isinstance(node, Box):
+            sizes = list(node.size)
+        elif isinstance(node, Cylinder):
+            sizes = [node.radius, node.height]
+        else:  # base radius = h * a / b with a = radius, b = height
+            sizes = [node.height, node.radius, node.height]
+        vals = [*node.position, *sizes, *node.color]
+        out.append(" ".join([node.kind, *(repr(float(v)) for v in vals), to_name[(node.op, node.k)], str(node.id)]))
+    return "\n".join(out) + "\n"

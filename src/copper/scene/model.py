@@ -1,0 +1,164 @@
+"""The scene: a root group of nodes plus the floor, the light, the camera and the render settings."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+from . import fields as f
+from .errors import SceneError
+from .nodes import Group, Node, reserve_ids
+
+# The deepest nesting of groups the GPU interpreter folds (its stack size); the root counts as one.
+MAX_DEPTH = 16
+
+
+class Light(f.Validated):
+    """One point light (world units, linear RGB)."""
+
+    FIELDS: ClassVar[dict] = {"position": f.vec3, "color": f.color}
+
+    def __init__(self, position=(0.0, 5.0, 0.0), color=(1.0, 1.0, 1.0)):
+        self._set_fields(dict(position=position, color=color))
+
+
+class Camera(f.Validated):
+    """An orbit camera: it looks at ``target`` from ``distance`` away, turned by ``yaw`` and ``pitch``.
+
+    Angles are in degrees. At yaw 0 and pitch 0 the eye sits on +z and looks along -z; positive pitch
+    raises the eye. ``fov`` is the vertical field of view.
+    """
+
+    FIELDS: ClassVar[dict] = {
+        "target": f.vec3,
+        "yaw": f.number,
+        "pitch": f.number,
+        "distance": f.positive,
+        "fov": f.positive,
+    }
+
+    def __init__(self, target=(0.0, 0.0, 0.0), yaw=30.0, pitch=20.0, distance=10.0, fov=50.0):
+        self._set_fields(dict(target=target, yaw=yaw, pitch=pitch, distance=distance, fov=fov))
+
+    def _after_set(self, name: str) -> None:
+        if name == "pitch" and not -89.9 <= self.pitch <= 89.9:
+            raise SceneError(f"camera: pitch must be in [-89.9, 89.9] degrees, got {self.pitch:g}", field=name)
+        if name == "fov" and not 1.0 <= self.fov <= 170.0:
+            raise SceneError(f"camera: fov must be in [1, 170] degrees, got {self.fov:g}", field=name)
+
+
+class RenderSettings(f.Validated):
+    """How the scene is drawn: soft shadows, the sphere tracer's step limit, the background gradient."""
+
+    FIELDS: ClassVar[dict] = {
+        "shadows": f.boolean,
+        "softness": f.positive,
+        "max_steps": f.int_range(1, 10000),
+        "background_top": f.color,
+        "background_bottom": f.color,
+    }
+
+    def __init__(self, shadows=True, softness=0.2, max_steps=256, background_top=(0.32, 0.42, 0.58),
+                 background_bottom=(0.75, 0.78, 0.82)):
+        self._set_fields(dict(shadows=shadows, softness=softness, max_steps=max_steps,
+                              background_top=background_top, background_bottom=background_bottom))
+
+
+class Scene(f.Validated):
+    """Everything a file stores. ``root`` is the group whose fold is the shape."""
+
+    FIELDS: ClassVar[dict] = {"floor": f.boolean}
+
+    def __init__(self, root: Group | None = None, *, floor: bool = True, light: Light | None = None,
+                 camera: Camera | None = None, render: RenderSettings | None = None):
+        self.root = Group(name="Scene") if root is None else root
+        self.floor = floor
+        self.light = Light() if light is None else light
+        self.camera = Camera() if camera is None else camera
+        self.render = RenderSettings() if render is None else render
+        self.validate()
+
+    def _label(self) -> str:
+        return "scene"
+
+    @classmethod
+    def of(cls, shape: Node | Scene, **settings: Any) -> Scene:
+        """A scene holding ``shape`` (a scene is returned as it is)."""
+        if isinstance(shape, Scene):
+            return shape
+        if not isinstance(shape, Node):
+            raise TypeError(f"expected a copper node or scene, got {type(shape).__name__}")
+        root = shape if isinstance(shape, Group) else Group(children=[shape], name="Scene")
+        return cls(root, **settings)
+
+    # -- queries --------------------------------------------------------------------------------------
+    def nodes(self):
+        """Every node below the root, depth first in fold order."""
+        it = self.root.walk()
+        next(it)
+        return it
+
+    def find(self, node_id: int) -> Node | None:
+        for n in self.root.walk():
+            if n.id == node_id:
+                return n
+        return None
+
+    def parent_of(self, node: Node) -> Group | None:
+        for n in self.root.walk():
+            if isinstance(n, Group) and any(c is node for c in n.children):
+                return n
+        return None
+
+    # -- edits ----------------------------------------------------------------------------------------
+    def add(self, node: Node, parent: Group | None = None, index: int | None = None) -> Node:
+        """Add ``node`` under ``parent`` (the root by default), giving it a fresh id if its id is taken."""
+        used = {n.id for n in self.root.walk()}
+        for n in node.walk():
+            if n.id in used:
+                from .nodes import new_id
+
+                object.__setattr__(n, "id", new_id())
+            used.add(n.id)
+        (parent or self.root).add(node, index)
+        self.validate()
+        return node
+
+    def remove(self, node: Node) -> None:
+        parent = self.parent_of(node)
+        if parent is None:
+            raise SceneError(f"scene: node '{node.name}' (id {node.id}) is not in the scene")
+        parent.children = [c for c in parent.children if c is not node]
+
+    # -- checks ---------------------------------------------------------------------------------------
+    def validate(self) -> Scene:
+        """Check what single assignments cannot: unique ids, a tree (no node twice), the nesting depth."""
+        if not isinstance(self.root, Group):
+            raise SceneError(f"scene: root must be a group, got {type(self.root).__name__}")
+        seen: dict[int, Node] = {}
+        objects: set[int] = set()
+
+        def visit(node: Node, depth: int) -> None:
+            if id(node) in objects:
+                raise SceneError(f"scene: node '{node.name}' (id {node.id}) appears twice in the tree")
+            objects.add(id(node))
+            if node.id in seen:
+                raise SceneError(f"scene: id {node.id} is used by both '{seen[node.id].name}' and '{node.name}'")
+            seen[node.id] = node
+            if isinstance(node, Group):
+                if depth > MAX_DEPTH:
+                    raise SceneError(f"scene: group '{node.name}' (id {node.id}) is nested {depth} deep; "
+                                     f"at most {MAX_DEPTH} levels are supported")
+                for c in node.children:
+                    if not isinstance(c, Node):
+                        raise SceneError(f"{node._label()}: children must be nodes, got {type(c).__name__}")
+                    visit(c, depth + 1)
+
+        visit(self.root, 1)
+        reserve_ids(max(seen))
+        return self
+
+    def __eq__(self, other: object) -> bool:
+        return (isinstance(other, Scene) and self.root == other.root and self.floor == other.floor
+                and self.light == other.light and self.camera == other.camera and self.render == other.render)
+
+    __hash__ = None  # type: ignore[assignment]

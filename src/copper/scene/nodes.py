@@ -1,0 +1,302 @@
+"""Scene nodes: primitives and groups, with their transforms, colours and operations.
+
+A group folds its children left to right into a running result that starts far away: each child is
+combined with what came before by its own ``op`` (union, subtract, intersect) and blend radius ``k``
+(0 is the hard operator). The builder methods (``translated``, ``rotated``, ``|``, ``-``, ``&`` ...)
+return new nodes and never change their operands, so shapes can be reused like values.
+"""
+
+from __future__ import annotations
+
+import copy as _copy
+import itertools
+from collections.abc import Iterator
+from typing import Any, ClassVar
+
+from . import fields as f
+from . import transform
+from .errors import SceneError
+
+OPS = ("union", "subtract", "intersect")
+
+_ids = itertools.count(1)
+
+
+def new_id() -> int:
+    """A process-wide unique node id (ids 0 and -1 are the floor and the background)."""
+    return next(_ids)
+
+
+def reserve_ids(largest: int) -> None:
+    """Make sure later :func:`new_id` calls return ids above ``largest`` (after loading a file)."""
+    global _ids
+    current = next(_ids)
+    _ids = itertools.count(max(current, largest + 1))
+
+
+def _as_vec3(args: tuple) -> tuple:
+    if len(args) == 1:
+        a = args[0]
+        return tuple(a) if hasattr(a, "__len__") else (a, a, a)
+    return args
+
+
+class Node(f.Validated):
+    """Common part of every node: identity, transform, visibility and how it folds into its parent."""
+
+    kind: ClassVar[str] = "node"
+    FIELDS: ClassVar[dict] = {
+        "id": f.int_range(1, 2**31 - 1),
+        "name": f.text,
+        "position": f.vec3,
+        "rotation": f.quaternion,
+        "scale": f.positive,
+        "visible": f.boolean,
+        "op": f.one_of(*OPS),
+        "k": f.non_negative,
+    }
+
+    def __init__(self, *, id: int | None = None, name: str | None = None, position=(0.0, 0.0, 0.0),
+                 rotation=transform.IDENTITY, scale: float = 1.0, visible: bool = True,
+                 op: str = "union", k: float = 0.0, **values: Any):
+        object.__setattr__(self, "name", "")  # so that errors raised below can already label the node
+        self.id = new_id() if id is None else id
+        self.name = self.default_name() if name is None else name
+        self._set_fields(dict(position=position, rotation=rotation, scale=scale, visible=visible, op=op, k=k))
+        self._set_fields(values)
+        missing = [n for n in self.FIELDS if n not in self.__dict__]
+        if missing:
+            raise SceneError(f"{self._label()}: missing {', '.join(missing)}")
+
+    def default_name(self) -> str:
+        return f"{type(self).__name__} {self.id}"
+
+    def _label(self) -> str:
+        return f"node '{self.name}' (id {self.id})" if "id" in self.__dict__ else f"{self.kind}"
+
+    # -- tree walking ---------------------------------------------------------------------------------
+    def walk(self) -> Iterator[Node]:
+        """This node and all below it, depth first, in fold order."""
+        yield self
+
+    # -- value-style builders -------------------------------------------------------------------------
+    def copy(self, **changes: Any) -> Node:
+        """A deep copy with fresh ids (its name too, where it was the default), with ``changes`` applied."""
+        dup = _copy.deepcopy(self)
+        for node in dup.walk():
+            default = node.name == node.default_name()
+            object.__setattr__(node, "id", new_id())
+            if default:
+                object.__setattr__(node, "name", node.default_name())
+        dup._set_fields(changes)
+        return dup
+
+    def translated(self, *offset) -> Node:
+        """Moved by ``offset`` (world units): ``translated(1, 0, 0)`` or ``translated((1, 0, 0))``."""
+        d = f.vec3(_as_vec3(offset))
+        return self.copy(position=tuple(p + o for p, o in zip(self.position, d)))
+
+    def rotated(self, degrees: float, axis=(0.0, 0.0, 1.0)) -> Node:
+        """Turned by ``degrees`` about ``axis`` through the world origin."""
+        q = transform.axis_angle(axis, degrees)
+        return self.copy(rotation=transform.multiply(q, self.rotation), position=transform.rotate(q, self.position))
+
+    def scaled(self, factor: float) -> Node:
+        """Scaled uniformly by ``factor`` about the world origin."""
+        s = f.positive(factor)
+        return self.copy(scale=self.scale * s, position=tuple(p * s for p in self.position))
+
+    def named(self, name: str) -> Node:
+        return self.copy(name=name)
+
+    def smooth(self, k: float) -> Node:
+        """The same node with blend radius ``k``, used when it is combined: ``a | b.smooth(0.3)``."""
+        return self.copy(k=k)
+
+    def hidden(self) -> Node:
+        return self.copy(visible=False)
+
+    def union(self, *others: Node, k: float = 0.0) -> Group:
+        return _combine(self, others, "union", k)
+
+    def subtract(self, *others: Node, k: float = 0.0) -> Group:
+        return _combine(self, others, "subtract", k)
+
+    def intersect(self, *others: Node, k: float = 0.0) -> Group:
+        return _combine(self, others, "intersect", k)
+
+    def __or__(self, other: Node) -> Group:
+        return _combine(self, (other,), "union", None)
+
+    def __sub__(self, other: Node) -> Group:
+        return _combine(self, (other,), "subtract", None)
+
+    def __and__(self, other: Node) -> Group:
+        return _combine(self, (other,), "intersect", None)
+
+
+def _combine(first: Node, others: tuple, op: str, k: float | None) -> Group:
+    """``first`` folded with ``others``; an operator-made group on the left is extended, not nested."""
+    for o in others:
+        if not isinstance(o, Node):
+            raise TypeError(f"cannot combine a node with {type(o).__name__}")
+    if isinstance(first, Group) and first._implicit and first.has_identity_transform():
+        result = first.copy()
+    else:
+        result = Group(children=[first.copy(op="union")])
+    for o in others:
+        result.children.append(o.copy(op=op) if k is None else o.copy(op=op, k=k))
+    object.__setattr__(result, "_implicit", True)
+    return result
+
+
+class Primitive(Node):
+    """A shape with a colour; ``SIZES`` are its size fields, in the order the original's files use."""
+
+    SIZES: ClassVar[tuple[str, ...]] = ()
+    DEFAULT_COLOR: ClassVar[tuple[float, float, float]] = (0.8, 0.5, 0.3)
+    FIELDS: ClassVar[dict] = {**Node.FIELDS, "color": f.color}
+
+    def __init__(self, *sizes: Any, color=None, **values: Any):
+        if len(sizes) > len(self.SIZES):
+            raise TypeError(f"{type(self).__name__} takes at most {len(self.SIZES)} sizes, got {len(sizes)}")
+        values.update(zip(self.SIZES, sizes))
+        for name in self.SIZES:
+            values.setdefault(name, self.DEFAULTS[name])
+        super().__init__(color=self.DEFAULT_COLOR if color is None else color, **values)
+
+    DEFAULTS: ClassVar[dict[str, Any]] = {}
+
+    def sizes(self) -> dict[str, Any]:
+        return {n: getattr(self, n) for n in self.SIZES}
+
+    def painted(self, *rgb) -> Primitive:
+        """The same shape in colour ``rgb`` (each in [0, 1])."""
+        return self.copy(color=_as_vec3(rgb))  # type: ignore[return-value]
+
+
+# Sizes are in the node's own frame, before its scale. The first four mean what the original's do.
+class Sphere(Primitive):
+    """Centred on its position."""
+
+    kind = "sphere"
+    SIZES = ("radius",)
+    DEFAULTS = {"radius": 1.0}
+    DEFAULT_COLOR = (0.85, 0.3, 0.25)
+    FIELDS = {**Primitive.FIELDS, "radius": f.positive}
+
+
+class Box(Primitive):
+    """Centred on its position; ``size`` holds the half-extents (x, y, z)."""
+
+    kind = "box"
+    SIZES = ("size",)
+    DEFAULTS = {"size": (1.0, 1.0, 1.0)}
+    DEFAULT_COLOR = (0.3, 0.55, 0.85)
+    FIELDS = {**Primitive.FIELDS, "size": f.positive_vec3}
+
+
+class Cylinder(Primitive):
+    """Axis along y through its position, ``radius``, reaching ``height`` above and below."""
+
+    kind = "cylinder"
+    SIZES = ("radius", "height")
+    DEFAULTS = {"radius": 0.5, "height": 1.0}
+    DEFAULT_COLOR = (0.35, 0.75, 0.4)
+    FIELDS = {**Primitive.FIELDS, "radius": f.positive, "height": f.positive}
+
+
+class Cone(Primitive):
+    """Apex at its position, axis pointing down (-y); the base disc of ``radius`` lies ``height`` below.
+
+    The original stores (h, a, b) with base radius h * a / b; its files are converted on load.
+    """
+
+    kind = "cone"
+    SIZES = ("height", "radius")
+    DEFAULTS = {"height": 1.0, "radius": 0.5}
+    DEFAULT_COLOR = (0.9, 0.75, 0.3)
+    FIELDS = {**Primitive.FIELDS, "height": f.positive, "radius": f.positive}
+
+
+class Torus(Primitive):
+    """Ring in the xz plane: ``major`` radius of the ring, ``minor`` radius of the tube."""
+
+    kind = "torus"
+    SIZES = ("major", "minor")
+    DEFAULTS = {"major": 1.0, "minor": 0.25}
+    DEFAULT_COLOR = (0.7, 0.4, 0.8)
+    FIELDS = {**Primitive.FIELDS, "major": f.positive, "minor": f.positive}
+
+
+class Capsule(Primitive):
+    """The points within ``radius`` of the segment from -``height`` to +``height`` on y."""
+
+    kind = "capsule"
+    SIZES = ("radius", "height")
+    DEFAULTS = {"radius": 0.5, "height": 0.5}
+    DEFAULT_COLOR = (0.3, 0.75, 0.75)
+    FIELDS = {**Primitive.FIELDS, "radius": f.positive, "height": f.positive}
+
+
+class Ellipsoid(Primitive):
+    """Centred on its position with semi-axes ``radii`` (x, y, z)."""
+
+    kind = "ellipsoid"
+    SIZES = ("radii",)
+    DEFAULTS = {"radii": (1.0, 0.6, 0.8)}
+    DEFAULT_COLOR = (0.9, 0.55, 0.6)
+    FIELDS = {**Primitive.FIELDS, "radii": f.positive_vec3}
+
+
+class RoundBox(Primitive):
+    """A box of half-extents ``size`` whose edges are rounded with ``radius`` (inside the box)."""
+
+    kind = "roundbox"
+    SIZES = ("size", "radius")
+    DEFAULTS = {"size": (1.0, 1.0, 1.0), "radius": 0.2}
+    DEFAULT_COLOR = (0.55, 0.6, 0.7)
+    FIELDS = {**Primitive.FIELDS, "size": f.positive_vec3, "radius": f.non_negative}
+
+    def _after_set(self, name: str) -> None:
+        if name in ("size", "radius") and "size" in self.__dict__ and "radius" in self.__dict__:
+            if self.radius > min(self.size):
+                raise SceneError(f"{self._label()}: radius must be <= the smallest half-extent "
+                                 f"{min(self.size):g}, got {self.radius:g}", field="radius")
+
+
+PRIMITIVES: dict[str, type[Primitive]] = {
+    c.kind: c for c in (Sphere, Box, Cylinder, Cone, Torus, Capsule, Ellipsoid, RoundBox)
+}
+
+
+class Group(Node):
+    """Ordered children folded left to right; the result folds into the parent with the group's op and k."""
+
+    kind = "group"
+    FIELDS = Node.FIELDS
+
+    def __init__(self, children=(), **values: Any):
+        super().__init__(**values)
+        object.__setattr__(self, "_implicit", False)
+        self.children: list[Node] = []
+        for c in children:
+            self.add(c)
+
+    def add(self, node: Node, index: int | None = None) -> Node:
+        """Append (or insert at ``index``) a child node and return it."""
+        if not isinstance(node, Node):
+            raise SceneError(f"{self._label()}: children must be nodes, got {type(node).__name__}")
+        self.children.insert(len(self.children) if index is None else index, node)
+        return node
+
+    def walk(self) -> Iterator[Node]:
+        yield self
+        for c in self.children:
+            yield from c.walk()
+
+    def has_identity_transform(self) -> bool:
+        return self.position == (0.0, 0.0, 0.0) and self.rotation == transform.IDENTITY and self.scale == 1.0
+
+    def __eq__(self, other: object) -> bool:
+        return super().__eq__(other) and self.children == other.children  # type: ignore[attr-defined]

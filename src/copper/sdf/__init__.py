@@ -1,0 +1,7 @@
+"""The numpy reference of every primitive and operator, the scene's field, and node bounds."""
+
+from .bounds import all_shape_bounds, shape_bounds
+from .field import distance, evaluate
+from .operators import FAR
+
+__all__ = ["all_shape_bounds", "shape_bounds", "distance", "evaluate", "FAR"]
