@@ -1,0 +1,148 @@
+"""Copper: model 3D shapes with signed distance functions, sphere-traced on the GPU.
+
+Build shapes with factories and operators that read like the math::
+
+    import copper
+    from copper import sphere, box, cylinder, X, Z
+
+    body = sphere(1.2) & box(1)                     # intersection
+    hole = cylinder(0.5, 2)
+    part = body - hole - hole.rotated(90, X) - hole.rotated(90, Z)
+    blob = part | sphere(0.6).translated(1, 1, 0).smooth(0.3)   # smooth union, blend radius 0.3
+
+    copper.save(copper.Scene.of(blob), "part.copper.json")
+    image = copper.render(blob, size=(640, 480))    # (480, 640, 4) uint8
+    d = copper.distance(blob, [[0, 0, 0], [2, 0, 0]])
+
+Sizes follow the original Copper: a box takes half-extents, a cylinder its radius and half height, a cone
+its height and base radius with the apex at its position. Angles are in degrees.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .scene import (Box, Camera, Capsule, Cone, Cylinder, Ellipsoid, Group, Light, Node, Primitive,
+                    RenderSettings, RoundBox, Scene, SceneError, Sphere, Torus, load, save)
+
+__version__ = "0.1.0"
+
+X = (1.0, 0.0, 0.0)
+Y = (0.0, 1.0, 0.0)
+Z = (0.0, 0.0, 1.0)
+
+
+def _v3(v) -> tuple:
+    return tuple(v) if hasattr(v, "__len__") else (v, v, v)
+
+
+# -- factories -------------------------------------------------------------------------------------------
+def sphere(radius: float = 1.0, **kw) -> Sphere:
+    return Sphere(radius, **kw)
+
+
+def box(size=1.0, **kw) -> Box:
+    """A box of half-extents ``size`` (a number or (x, y, z))."""
+    return Box(_v3(size), **kw)
+
+
+def rounded_box(size=1.0, radius: float = 0.1, **kw) -> RoundBox:
+    return RoundBox(_v3(size), radius, **kw)
+
+
+def cylinder(radius: float = 0.5, height: float = 1.0, **kw) -> Cylinder:
+    """A cylinder on the y axis reaching ``height`` above and below its centre."""
+    return Cylinder(radius, height, **kw)
+
+
+def cone(height: float = 1.0, radius: float = 0.5, **kw) -> Cone:
+    """A cone with its apex at the position and its base disc ``height`` below."""
+    return Cone(height, radius, **kw)
+
+
+def torus(major: float = 1.0, minor: float = 0.25, **kw) -> Torus:
+    return Torus(major, minor, **kw)
+
+
+def capsule(radius: float = 0.5, height: float = 0.5, **kw) -> Capsule:
+    return Capsule(radius, height, **kw)
+
+
+def ellipsoid(radii=(1.0, 0.6, 0.8), **kw) -> Ellipsoid:
+    return Ellipsoid(_v3(radii), **kw)
+
+
+def group(*children: Node, **kw) -> Group:
+    return Group(children=children, **kw)
+
+
+def union(*shapes: Node, k: float = 0.0) -> Group:
+    """All ``shapes`` joined; ``k`` > 0 blends them smoothly."""
+    return shapes[0].union(*shapes[1:], k=k)
+
+
+def subtract(shape: Node, *cutters: Node, k: float = 0.0) -> Group:
+    return shape.subtract(*cutters, k=k)
+
+
+def intersect(*shapes: Node, k: float = 0.0) -> Group:
+    return shapes[0].intersect(*shapes[1:], k=k)
+
+
+# -- GPU entry points ------------------------------------------------------------------------------------
+def distance(shape: Scene | Node, points) -> np.ndarray:
+    """Signed distances (N,) float32 of ``shape`` at world ``points`` (N, 3), evaluated on the GPU."""
+    return field(shape, points)[0]
+
+
+def field(shape: Scene | Node, points):
+    """(distance (N,), colour (N, 3), node id (N,)) of ``shape`` at ``points``, evaluated on the GPU."""
+    from .gpu.field import shared_evaluator
+
+    scene = Scene.of(shape)
+    return shared_evaluator().evaluate(scene, points)
+
+
+def render(shape: Scene | Node, size=(640, 480), *, camera: Camera | None = None, selected=(),
+           frame: bool = False):
+    """Render ``shape`` to an (H, W, 4) uint8 RGBA array (``size`` is (width, height) in pixels).
+
+    With ``frame=True`` the :class:`~copper.gpu.renderer.Frame` comes back instead, with its depth
+    (distance along each ray, world units) and id (node id, floor 0, background -1) images too.
+    """
+    from .gpu.renderer import shared_renderer
+
+    f = shared_renderer().render(Scene.of(shape), size, selected=frozenset(selected), camera=camera)
+    return f if frame else f.color
+
+
+def save_png(image: np.ndarray, path: str | Path) -> Path:
+    """Write an RGBA image atomically as PNG."""
+    import io
+
+    from PIL import Image
+
+    from .scene.files import write_atomic
+
+    buf = io.BytesIO()
+    Image.fromarray(image).save(buf, format="PNG")
+    path = Path(path)
+    write_atomic(path, buf.getvalue())
+    return path
+
+
+def demo() -> Scene:
+    """The shipped demo scene."""
+    from .examples import load_example
+
+    return load_example("demo.copper.json")
+
+
+__all__ = [
+    "Box", "Camera", "Capsule", "Cone", "Cylinder", "Ellipsoid", "Group", "Light", "Node", "Primitive",
+    "RenderSettings", "RoundBox", "Scene", "SceneError", "Sphere", "Torus", "load", "save", "X", "Y", "Z",
+    "sphere", "box", "rounded_box", "cylinder", "cone", "torus", "capsule", "ellipsoid", "group", "union",
+    "subtract", "intersect", "distance", "field", "render", "save_png", "demo",
+]

@@ -17,9 +17,9 @@ CHUNK = 1 << 22  # points per dispatch: 48 MiB in, 80 MiB out
 class FieldEvaluator:
     """Evaluates distance, colour and id of a scene at points; reuse it to keep its buffers."""
 
-    def __init__(self, device: wgpu.GPUDevice | None = None):
+    def __init__(self, device: wgpu.GPUDevice | None = None, accelerate: bool = True):
         self.device = device or default_device()
-        self.scene = SceneBuffers(self.device)
+        self.scene = SceneBuffers(self.device, cull=accelerate)
         self.pipeline = self.device.create_compute_pipeline(
             layout="auto", compute={"module": shaders.module(self.device, "field.wgsl"), "entry_point": "eval_points"})
         self.params = self.device.create_buffer(size=16, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
@@ -67,3 +67,13 @@ class FieldEvaluator:
         s = np.frombuffer(dev.queue.read_buffer(out_s), dtype=np.float32).reshape(-1, 4)[:n]
         i = np.frombuffer(dev.queue.read_buffer(out_i), dtype=np.int32)[:n]
         return s, i
+
+
+_evaluator: FieldEvaluator | None = None
+
+
+def shared_evaluator() -> FieldEvaluator:
+    global _evaluator
+    if _evaluator is None:
+        _evaluator = FieldEvaluator()
+    return _evaluator

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..scene import Group, Node, Primitive, Scene, transform
+from ..sdf.bounds import all_shape_bounds
 
 INST_FLOATS = 32  # 128 bytes, the layout of struct Inst
 PRIM_CODES = {"sphere": 1, "box": 2, "roundbox": 3, "cylinder": 4, "cone": 5, "torus": 6, "capsule": 7,
@@ -20,6 +21,8 @@ PRIM_CODES = {"sphere": 1, "box": 2, "roundbox": 3, "cylinder": 4, "cone": 5, "t
 CODE_PUSH, CODE_POP = 16, 17
 OP_CODES = {"union": 0, "subtract": 1, "intersect": 2}
 FLAG_SELECTED = 1
+JUMP_SHIFT = 8
+NOWHERE = 1e9  # the box centre of what draws nothing: always skipped
 
 
 @dataclass
@@ -28,6 +31,7 @@ class Program:
 
     data: np.ndarray
     nodes: list[Node] = field(default_factory=list)  # the node of each instruction (a group for PUSH/POP)
+    bounds: tuple[np.ndarray, np.ndarray] | None = None  # the world box of the whole surface
 
     @property
     def count(self) -> int:
@@ -40,7 +44,7 @@ class Program:
         return self.data.tobytes()
 
 
-def _params(node: Primitive) -> tuple[list[float], list[float]]:
+def _params(node: Primitive) -> list[float]:
     k = node.kind
     if k == "sphere":
         p0 = [node.radius]
@@ -58,12 +62,18 @@ def _params(node: Primitive) -> tuple[list[float], list[float]]:
         p0 = list(node.radii)
     else:
         raise KeyError(k)
-    return p0 + [0.0] * (4 - len(p0)), [0.0] * 4
+    return p0 + [0.0] * (4 - len(p0))
+
+
+def _set_jump(row: np.ndarray, after_pop: int) -> None:
+    ints = row.view(np.int32)
+    ints[31] = (ints[31] & ((1 << JUMP_SHIFT) - 1)) | (after_pop << JUMP_SHIFT)
 
 
 def encode(scene: Scene | Node, selected: set[int] | frozenset[int] = frozenset()) -> Program:
     """The instruction list of ``scene``; nodes whose id is in ``selected`` carry the selected flag."""
     root = scene.root if isinstance(scene, Scene) else scene
+    boxes = all_shape_bounds(root)
     rows: list[np.ndarray] = []
     nodes: list[Node] = []
 
@@ -74,9 +84,15 @@ def encode(scene: Scene | Node, selected: set[int] | frozenset[int] = frozenset(
         if a is not None:
             row[0:12] = np.concatenate([a, b[:, None]], axis=1).reshape(-1)
         if isinstance(node, Primitive) and code != CODE_POP:
-            p0, p1 = _params(node)
-            row[12:16], row[16:20] = p0, p1
+            p0 = _params(node)
+            row[12:16] = p0
             row[20:23] = node.color
+        box = boxes.get(node.id)
+        if box is None:
+            row[16:19] = NOWHERE
+        else:
+            row[16:19] = (box[0] + box[1]) / 2
+            row[25:28] = (box[1] - box[0]) / 2
         row[23] = k_world
         row[24] = scale
         ints[28:32] = (code, OP_CODES[op], node.id, FLAG_SELECTED if node.id in selected else 0)
@@ -98,16 +114,20 @@ def encode(scene: Scene | Node, selected: set[int] | frozenset[int] = frozenset(
         if not top:
             if not children:  # an empty group is the empty field: folding it changes only an intersect
                 if node.op == "intersect":
-                    emit(node, CODE_PUSH, node.op, 0.0)
+                    push = len(rows)
+                    emit(node, CODE_PUSH, node.op, k_world)
                     emit(node, CODE_POP, node.op, k_world)
+                    _set_jump(rows[push], len(rows))
                 return
-            emit(node, CODE_PUSH, node.op, 0.0)
+            push = len(rows)
+            emit(node, CODE_PUSH, node.op, k_world)
         for c in children:
             walk(c, a, b, s, s, False)
         if not top:
             emit(node, CODE_POP, node.op, k_world)
+            _set_jump(rows[push], len(rows))
 
     if root.visible:
         walk(root, np.eye(3), np.zeros(3), 1.0, 1.0, True)
     data = np.stack(rows) if rows else np.zeros((0, INST_FLOATS), dtype=np.float32)
-    return Program(data, nodes)
+    return Program(data, nodes, boxes.get(root.id) if root.visible else None)

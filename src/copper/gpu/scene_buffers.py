@@ -12,8 +12,9 @@ from .program import INST_FLOATS, Program, encode
 class SceneBuffers:
     """Bindings 0 (instructions) and 1 (their count) of every shader that includes ``scene.wgsl``."""
 
-    def __init__(self, device: wgpu.GPUDevice):
+    def __init__(self, device: wgpu.GPUDevice, cull: bool = True):
         self.device = device
+        self.cull = cull  # False: evaluate every node at every point (the brute-force reference)
         self.info = device.create_buffer(size=16, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
         self.insts: wgpu.GPUBuffer | None = None
         self.generation = 0  # bumped when the instruction buffer is replaced, so bind groups are rebuilt
@@ -35,7 +36,7 @@ class SceneBuffers:
         self._reserve(program.count)
         if program.count:
             self.device.queue.write_buffer(self.insts, 0, program.data)
-        self.device.queue.write_buffer(self.info, 0, np.array([program.count, 0, 0, 0], dtype=np.uint32))
+        self.device.queue.write_buffer(self.info, 0, np.array([program.count, int(self.cull), 0, 0], dtype=np.uint32))
         self.program = program
         return program
 

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any, ClassVar
+
+import numpy as np
 
 from . import fields as f
 from .errors import SceneError
@@ -38,6 +41,39 @@ class Camera(f.Validated):
 
     def __init__(self, target=(0.0, 0.0, 0.0), yaw=30.0, pitch=20.0, distance=10.0, fov=50.0):
         self._set_fields(dict(target=target, yaw=yaw, pitch=pitch, distance=distance, fov=fov))
+
+    def eye(self) -> np.ndarray:
+        """The eye position in world units."""
+        yaw, pitch = math.radians(self.yaw), math.radians(self.pitch)
+        offset = np.array([math.cos(pitch) * math.sin(yaw), math.sin(pitch), math.cos(pitch) * math.cos(yaw)])
+        return np.asarray(self.target) + self.distance * offset
+
+    def basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Unit (forward, right, up) vectors of the view."""
+        forward = np.asarray(self.target) - self.eye()
+        forward /= np.linalg.norm(forward)
+        right = np.cross(forward, (0.0, 1.0, 0.0))
+        right /= np.linalg.norm(right)
+        return forward, right, np.cross(right, forward)
+
+    def ray(self, x: float, y: float, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+        """Origin and unit direction of the ray through pixel coordinates (x, y), y down, as the renderer casts it."""
+        forward, right, up = self.basis()
+        t = math.tan(math.radians(self.fov) / 2)
+        u = (2.0 * x / width - 1.0) * t * width / height
+        v = (1.0 - 2.0 * y / height) * t
+        d = forward + u * right + v * up
+        return self.eye(), d / np.linalg.norm(d)
+
+    def project(self, point, width: int, height: int) -> tuple[float, float, float]:
+        """Pixel coordinates (x, y) and view depth of a world point; the inverse of :meth:`ray`."""
+        forward, right, up = self.basis()
+        rel = np.asarray(point, dtype=float) - self.eye()
+        z = float(rel @ forward)
+        t = math.tan(math.radians(self.fov) / 2)
+        u = float(rel @ right) / z / (t * width / height)
+        v = float(rel @ up) / z / t
+        return (u + 1.0) * width / 2, (1.0 - v) * height / 2, z
 
     def _after_set(self, name: str) -> None:
         if name == "pitch" and not -89.9 <= self.pitch <= 89.9:

@@ -2,7 +2,10 @@
 
 ``shape_bounds`` is the box of what a node itself draws (for a group, the result of its fold): smooth
 unions can bulge past their operands, so they grow the box by k; subtractions and intersections never
-reach past the running result (the smooth maximum lies above both operands), so they do not.
+reach past the running result (the smooth maximum lies above both operands), so they keep its box.
+The boxes hold more than the surface: the computed field is nowhere below the distance to its node's box,
+which is what lets the GPU interpreter skip a node exactly. (An intersection keeps the running box, not
+the overlap of both, since max(d1, d2) can be well below the distance to the overlap.)
 """
 
 from __future__ import annotations
@@ -39,12 +42,9 @@ def _fold(acc: Box | None, child: Box | None, op: str, k: float) -> Box | None:
         if child is None:
             return acc
         return _grow((np.minimum(acc[0], child[0]), np.maximum(acc[1], child[1])), k)
-    if op == "subtract":
-        return acc
-    if acc is None or child is None:
+    if op == "intersect" and child is None:
         return None
-    lo, hi = np.maximum(acc[0], child[0]), np.minimum(acc[1], child[1])
-    return None if np.any(lo > hi) else (lo, hi)
+    return acc  # subtract, intersect
 
 
 def _walk(node: Node, parent: np.ndarray, offset: np.ndarray, out: dict[int, Box | None]) -> Box | None:

@@ -10,10 +10,11 @@ struct Sample {
     d: f32,
     color: vec3f,
     id: i32,
+    flags: i32,   // of the node the id names (bit 0: selected)
 }
 
 fn empty_sample() -> Sample {
-    return Sample(FAR, vec3f(0.0), -1);
+    return Sample(FAR, vec3f(0.0), -1, 0);
 }
 
 // Combines the running result a with the next node's b.
@@ -46,5 +47,23 @@ fn fold(a: Sample, b_in: Sample, op: i32, k: f32) -> Sample {
         w = 1.0 - h;
         take_b = w > 0.5;
     }
-    return Sample(d, a.color + (b_in.color - a.color) * w, select(a.id, b_in.id, take_b));
+    return Sample(d, a.color + (b_in.color - a.color) * w, select(a.id, b_in.id, take_b),
+                  select(a.flags, b_in.flags, take_b));
+}
+
+// The distance part of fold() alone.
+fn fold_distance(d1: f32, d2_in: f32, op: i32, k: f32) -> f32 {
+    var d2 = d2_in;
+    if (op == OP_SUBTRACT) {
+        d2 = -d2;
+    }
+    if (k <= 0.0) {
+        return select(max(d1, d2), min(d1, d2), op == OP_UNION);
+    }
+    if (op == OP_UNION) {
+        let h = clamp(0.5 + 0.5 * (d2 - d1) / k, 0.0, 1.0);
+        return d2 + (d1 - d2) * h - k * h * (1.0 - h);
+    }
+    let h = clamp(0.5 - 0.5 * (d2 - d1) / k, 0.0, 1.0);
+    return d2 + (d1 - d2) * h + k * h * (1.0 - h);
 }

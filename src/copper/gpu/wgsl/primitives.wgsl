@@ -50,5 +50,6 @@ fn sd_ellipsoid(p: vec3f, r: vec3f) -> f32 {
     if (k1 <= 1e-12) {
         return -min(r.x, min(r.y, r.z));
     }
-    return k0 * (k0 - 1.0) / k1;
+    // the bound can fall below the distance to the bounding box; that distance is a bound too
+    return max(k0 * (k0 - 1.0) / k1, length(max(abs(p) - r, vec3f(0.0))));
 }

@@ -21,15 +21,16 @@ struct Inst {
     m1: vec4f,
     m2: vec4f,
     p0: vec4f,        // sizes
-    p1: vec4f,
+    box_c: vec4f,     // xyz: centre of the world bounding box of what the instruction folds in
     color_k: vec4f,   // rgb, blend radius k in world units
-    misc: vec4f,      // x: local-to-world distance scale
-    code: vec4i,      // x: primitive or PUSH/POP, y: op, z: node id, w: flags (bit 0: selected)
+    misc: vec4f,      // x: local-to-world distance scale; yzw: half extents of the bounding box
+    code: vec4i,      // x: primitive or PUSH/POP, y: op, z: node id,
+                      // w: flags (bit 0 selected) | index after the matching POP << 8 (PUSH only)
 }
 
 struct SceneInfo {
     count: u32,
-    _pad0: u32,
+    cull: u32,        // 1: skip what the bounding boxes prove cannot change the fold (exact)
     _pad1: u32,
     _pad2: u32,
 }
@@ -37,7 +38,7 @@ struct SceneInfo {
 @group(0) @binding(0) var<storage, read> insts: array<Inst>;
 @group(0) @binding(1) var<uniform> scene_info: SceneInfo;
 
-fn primitive_distance(kind: i32, q: vec3f, p0: vec4f, p1: vec4f) -> f32 {
+fn primitive_distance(kind: i32, q: vec3f, p0: vec4f) -> f32 {
     switch kind {
         case PRIM_SPHERE: { return sd_sphere(q, p0.x); }
         case PRIM_BOX: { return sd_box(q, p0.xyz); }
@@ -50,26 +51,93 @@ fn primitive_distance(kind: i32, q: vec3f, p0: vec4f, p1: vec4f) -> f32 {
     }
 }
 
+fn inst_distance(inst: Inst, p: vec3f) -> f32 {
+    let q = vec3f(dot(inst.m0.xyz, p) + inst.m0.w, dot(inst.m1.xyz, p) + inst.m1.w,
+                  dot(inst.m2.xyz, p) + inst.m2.w);
+    return primitive_distance(inst.code.x, q, inst.p0) * inst.misc.x;
+}
+
+// True where folding the instruction into running distance d1 provably leaves d1 as it is: outside its
+// bounding box every node's field is at least the distance to that box, so a union (smooth: within k)
+// or a subtraction that the box keeps away cannot reach the result. Inside the box nothing is known.
+fn skip(inst: Inst, p: vec3f, d1: f32) -> bool {
+    if (scene_info.cull == 0u) {
+        return false;
+    }
+    let q = abs(p - inst.box_c.xyz) - inst.misc.yzw;
+    let dbox = length(max(q, vec3f(0.0)));
+    if (dbox <= 0.0) {
+        return false;
+    }
+    let k = inst.color_k.w;
+    let op = inst.code.y;
+    if (op == OP_UNION) {
+        return dbox >= d1 + k;
+    }
+    if (op == OP_SUBTRACT) {
+        return dbox >= k - d1;
+    }
+    return false;
+}
+
 // Distance, colour and id of the scene at world point p.
 fn scene_sample(p: vec3f) -> Sample {
     var stack: array<Sample, STACK>;
     var sp: i32 = 0;
     stack[0] = empty_sample();
-    for (var i: u32 = 0u; i < scene_info.count; i++) {
+    var i: u32 = 0u;
+    loop {
+        if (i >= scene_info.count) {
+            break;
+        }
         let inst = insts[i];
         let code = inst.code;
+        i++;
         if (code.x == CODE_PUSH) {
+            if (skip(inst, p, stack[sp].d)) {
+                i = u32(code.w >> 8u);
+                continue;
+            }
             sp = min(sp + 1, STACK - 1);
             stack[sp] = empty_sample();
         } else if (code.x == CODE_POP) {
             let top = stack[sp];
             sp = max(sp - 1, 0);
             stack[sp] = fold(stack[sp], top, code.y, inst.color_k.w);
-        } else {
-            let q = vec3f(dot(inst.m0.xyz, p) + inst.m0.w, dot(inst.m1.xyz, p) + inst.m1.w,
-                          dot(inst.m2.xyz, p) + inst.m2.w);
-            let d = primitive_distance(code.x, q, inst.p0, inst.p1) * inst.misc.x;
-            stack[sp] = fold(stack[sp], Sample(d, inst.color_k.rgb, code.z), code.y, inst.color_k.w);
+        } else if (!skip(inst, p, stack[sp].d)) {
+            let b = Sample(inst_distance(inst, p), inst.color_k.rgb, code.z, code.w & 255);
+            stack[sp] = fold(stack[sp], b, code.y, inst.color_k.w);
+        }
+    }
+    return stack[0];
+}
+
+// The distance alone: what marching and shadows need, with a stack of floats only.
+fn scene_distance(p: vec3f) -> f32 {
+    var stack: array<f32, STACK>;
+    var sp: i32 = 0;
+    stack[0] = FAR;
+    var i: u32 = 0u;
+    loop {
+        if (i >= scene_info.count) {
+            break;
+        }
+        let inst = insts[i];
+        let code = inst.code;
+        i++;
+        if (code.x == CODE_PUSH) {
+            if (skip(inst, p, stack[sp])) {
+                i = u32(code.w >> 8u);
+                continue;
+            }
+            sp = min(sp + 1, STACK - 1);
+            stack[sp] = FAR;
+        } else if (code.x == CODE_POP) {
+            let top = stack[sp];
+            sp = max(sp - 1, 0);
+            stack[sp] = fold_distance(stack[sp], top, code.y, inst.color_k.w);
+        } else if (!skip(inst, p, stack[sp])) {
+            stack[sp] = fold_distance(stack[sp], inst_distance(inst, p), code.y, inst.color_k.w);
         }
     }
     return stack[0];

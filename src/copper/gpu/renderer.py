@@ -1,0 +1,163 @@
+"""The compute-pass sphere tracer: colour, depth and id images of a scene (``wgsl/render.wgsl``)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import wgpu
+
+from ..scene import Camera, Node, Scene
+from . import shaders
+from .device import device as default_device
+from .scene_buffers import SceneBuffers
+
+WORKGROUP = 8
+FLAG_FLOOR, FLAG_SHADOWS = 1, 2
+MAX_SIZE = 8192
+PARAMS_BYTES = 176
+
+
+@dataclass
+class Frame:
+    """One rendered image: ``color`` (H, W, 4) uint8 RGBA, ``depth`` (H, W) float32 distance along the
+    ray in world units (inf where nothing was hit), ``ids`` (H, W) int32 node ids (floor 0, background -1)."""
+
+    color: np.ndarray
+    depth: np.ndarray
+    ids: np.ndarray
+
+
+def check_size(size) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in size)
+    except (TypeError, ValueError):
+        raise ValueError(f"size must be (width, height) in pixels, got {size!r}") from None
+    if not (1 <= w <= MAX_SIZE and 1 <= h <= MAX_SIZE):
+        raise ValueError(f"size must be between 1x1 and {MAX_SIZE}x{MAX_SIZE} pixels, got {w}x{h}")
+    return w, h
+
+
+class Renderer:
+    """Owns the pipeline, the scene buffers and the target textures; reuse one across frames."""
+
+    def __init__(self, device: wgpu.GPUDevice | None = None, accelerate: bool = True):
+        self.device = device or default_device()
+        self.scene = SceneBuffers(self.device, cull=accelerate)
+        self.pipeline = self.device.create_compute_pipeline(
+            layout="auto", compute={"module": shaders.module(self.device, "render.wgsl"), "entry_point": "render"})
+        self.params = self.device.create_buffer(size=PARAMS_BYTES, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
+        self.size: tuple[int, int] = (0, 0)
+        self.targets: dict[str, wgpu.GPUTexture] = {}
+        self._bind = None
+        self._bind_key = None
+
+    # -- targets --------------------------------------------------------------------------------------
+    def resize(self, size) -> None:
+        size = check_size(size)
+        if size == self.size:
+            return
+        usage = wgpu.TextureUsage.STORAGE_BINDING | wgpu.TextureUsage.COPY_SRC | wgpu.TextureUsage.TEXTURE_BINDING
+        self.targets = {
+            name: self.device.create_texture(size=(size[0], size[1], 1), format=fmt, usage=usage, label=name)
+            for name, fmt in (("color", wgpu.TextureFormat.rgba8unorm), ("depth", wgpu.TextureFormat.r32float),
+                              ("ids", wgpu.TextureFormat.r32sint))
+        }
+        self.size = size
+        self._bind = None
+
+    def _bind_group(self):
+        key = (self.scene.generation, self.size)
+        if self._bind is None or self._bind_key != key:
+            self._bind = self.device.create_bind_group(layout=self.pipeline.get_bind_group_layout(0), entries=[
+                *self.scene.entries(),
+                {"binding": 2, "resource": {"buffer": self.params, "offset": 0, "size": PARAMS_BYTES}},
+                {"binding": 3, "resource": self.targets["color"].create_view()},
+                {"binding": 4, "resource": self.targets["depth"].create_view()},
+                {"binding": 5, "resource": self.targets["ids"].create_view()},
+            ])
+            self._bind_key = key
+        return self._bind
+
+    # -- per frame ------------------------------------------------------------------------------------
+    def update(self, scene: Scene, selected=frozenset(), camera: Camera | None = None) -> None:
+        """Upload the scene (instructions and settings); ``camera`` overrides the scene's own."""
+        program = self.scene.update(scene, selected)
+        self.device.queue.write_buffer(self.params, 0, self._params(scene, camera or scene.camera, program.bounds))
+
+    def _params(self, scene: Scene, cam: Camera, box) -> np.ndarray:
+        w, h = self.size
+        forward, right, up = cam.basis()
+        r = scene.render
+        f = np.zeros(40, dtype=np.float32)
+        f[0:3], f[3] = cam.eye(), math.tan(math.radians(cam.fov) / 2)
+        f[4:7], f[7] = forward, w / h
+        f[8:11], f[12:15] = right, up
+        f[16:19], f[19] = scene.light.position, r.softness
+        f[20:23] = scene.light.color
+        f[24:27], f[28:31] = r.background_top, r.background_bottom
+        f[32:35], f[36:39] = (box if box is not None else ((1.0, 1.0, 1.0), (-1.0, -1.0, -1.0)))
+        u = np.zeros(4, dtype=np.uint32)
+        u[0:2] = w, h
+        u[2] = r.max_steps
+        u[3] = (FLAG_FLOOR if scene.floor else 0) | (FLAG_SHADOWS if r.shadows else 0)
+        return np.concatenate([f.view(np.uint32), u])
+
+    def encode(self, encoder: wgpu.GPUCommandEncoder, timestamp_writes=None) -> None:
+        """Record the render dispatch into ``encoder`` (after :meth:`update`)."""
+        w, h = self.size
+        kw = {"timestamp_writes": timestamp_writes} if timestamp_writes else {}
+        cp = encoder.begin_compute_pass(**kw)
+        cp.set_pipeline(self.pipeline)
+        cp.set_bind_group(0, self._bind_group())
+        cp.dispatch_workgroups(-(-w // WORKGROUP), -(-h // WORKGROUP), 1)
+        cp.end()
+
+    def render(self, scene: Scene, size=(640, 480), selected=frozenset(), camera: Camera | None = None) -> Frame:
+        """Render ``scene`` and read back colour, depth and ids."""
+        self.resize(size)
+        self.update(scene, selected, camera)
+        enc = self.device.create_command_encoder()
+        self.encode(enc)
+        self.device.queue.submit([enc.finish()])
+        return self.read()
+
+    def read(self) -> Frame:
+        w, h = self.size
+        color = self._read_texture("color", 4).view(np.uint8).reshape(h, w, 4)
+        depth = self._read_texture("depth", 4).view(np.float32).reshape(h, w).copy()
+        ids = self._read_texture("ids", 4).view(np.int32).reshape(h, w)
+        depth[ids == -1] = np.inf
+        return Frame(color, depth, ids)
+
+    def read_pixel(self, name: str, x: int, y: int):
+        """One texel of a target (``ids`` or ``depth``) of the last frame: the picking read."""
+        data = self.device.queue.read_texture(
+            {"texture": self.targets[name], "origin": (int(x), int(y), 0), "mip_level": 0},
+            {"offset": 0, "bytes_per_row": 256}, (1, 1, 1))
+        return np.frombuffer(data, dtype=np.int32 if name == "ids" else np.float32)[0]
+
+    def _read_texture(self, name: str, bpp: int) -> np.ndarray:
+        w, h = self.size
+        row = w * bpp
+        padded = -(-row // 256) * 256
+        data = self.device.queue.read_texture(
+            {"texture": self.targets[name], "origin": (0, 0, 0), "mip_level": 0},
+            {"offset": 0, "bytes_per_row": padded, "rows_per_image": h}, (w, h, 1))
+        a = np.frombuffer(data, dtype=np.uint8).reshape(h, padded)[:, :row]
+        return np.ascontiguousarray(a).view(np.uint32)
+
+
+_renderer: Renderer | None = None
+
+
+def shared_renderer() -> Renderer:
+    global _renderer
+    if _renderer is None:
+        _renderer = Renderer()
+    return _renderer
+
+
+def render_frame(shape: Scene | Node, size=(640, 480), **kw) -> Frame:
+    return shared_renderer().render(Scene.of(shape), size, **kw)

@@ -1,0 +1,179 @@
+// The renderer: one compute invocation per pixel sphere-traces the scene and writes colour, depth
+// (distance along the ray, world units) and the id of what it hit (floor 0, background -1).
+
+#include "scene.wgsl"
+
+const FLAG_FLOOR: u32 = 1u;
+const FLAG_SHADOWS: u32 = 2u;
+const MAX_DISTANCE: f32 = 100.0;
+const FLOOR_Y: f32 = -1.0;
+const FLOOR_ID: i32 = 0;
+const AMBIENT: f32 = 0.2;
+const SHININESS: f32 = 32.0;
+
+struct RenderParams {
+    eye: vec4f,          // xyz eye; w: tan(fov / 2)
+    forward: vec4f,      // xyz; w: aspect (width / height)
+    right: vec4f,
+    up: vec4f,
+    light_pos: vec4f,    // xyz; w: shadow softness
+    light_color: vec4f,
+    bg_top: vec4f,
+    bg_bottom: vec4f,
+    box_lo: vec4f,       // the world box that holds the scene's surface (empty: lo > hi)
+    box_hi: vec4f,
+    size: vec2u,
+    max_steps: u32,
+    flags: u32,
+}
+
+@group(0) @binding(2) var<uniform> params: RenderParams;
+@group(0) @binding(3) var out_color: texture_storage_2d<rgba8unorm, write>;
+@group(0) @binding(4) var out_depth: texture_storage_2d<r32float, write>;
+@group(0) @binding(5) var out_id: texture_storage_2d<r32sint, write>;
+
+fn floor_on() -> bool {
+    return (params.flags & FLAG_FLOOR) != 0u;
+}
+
+// The span [t0, t1] of the ray inside the scene's box grown by `grow` (t0 > t1: it misses).
+fn box_span(ro: vec3f, rd: vec3f, grow: f32) -> vec2f {
+    let inv = 1.0 / rd;
+    let a = (params.box_lo.xyz - grow - ro) * inv;
+    let b = (params.box_hi.xyz + grow - ro) * inv;
+    let lo = min(a, b);
+    let hi = max(a, b);
+    return vec2f(max(max(lo.x, lo.y), max(lo.z, 0.0)), min(hi.x, min(hi.y, hi.z)));
+}
+
+// Where the ray meets the floor plane (a plane needs no marching), or MAX_DISTANCE.
+fn floor_hit(ro: vec3f, rd: vec3f) -> f32 {
+    if (!floor_on() || abs(rd.y) < 1e-8) {
+        return MAX_DISTANCE;
+    }
+    let t = (FLOOR_Y - ro.y) / rd.y;
+    return select(MAX_DISTANCE, t, t > 0.0);
+}
+
+fn scene_normal(p: vec3f, h: f32) -> vec3f {
+    // the tetrahedron of Inigo Quilez: four samples instead of six central differences
+    let k = vec2f(1.0, -1.0);
+    let n = k.xyy * scene_distance(p + k.xyy * h) + k.yyx * scene_distance(p + k.yyx * h)
+          + k.yxy * scene_distance(p + k.yxy * h) + k.xxx * scene_distance(p + k.xxx * h);
+    return normalize(n);
+}
+
+// Soft shadow towards the light: 1 lit, 0 fully in shadow (the original's march: t from 0.05 up to 20,
+// steps clamped to [0.005, 0.5], penumbra shaped by smoothstep).
+fn soft_shadow(p: vec3f, to_light: vec3f, light_distance: f32) -> f32 {
+    let softness = params.light_pos.w;
+    var res = 1.0;
+    var t = 0.05;
+    var t_max = min(20.0, light_distance);
+    // where the shadow ray stays farther than its penumbra (softness * t) from the scene's box, nothing
+    // darkens it; t is at most the distance to the far side of the box there
+    let centre = 0.5 * (params.box_lo.xyz + params.box_hi.xyz);
+    let reach = length(p - centre) + 0.5 * length(params.box_hi.xyz - params.box_lo.xyz);
+    let span = box_span(p, to_light, softness * min(t_max, reach));
+    t = max(t, span.x);
+    t_max = min(t_max, span.y);
+    for (var i = 0; i < 128 && t < t_max; i++) {
+        let h = scene_distance(p + to_light * t);
+        res = min(res, h / (softness * t));
+        if (res < 0.001) {
+            break;
+        }
+        t += clamp(h, 0.005, 0.5);
+    }
+    let r = clamp(res, 0.0, 1.0);
+    return r * r * (3.0 - 2.0 * r);
+}
+
+fn floor_color(p: vec3f, footprint: f32) -> vec3f {
+    // dark grey with lighter lines on the integer grid, widened with distance against aliasing
+    let g = abs(fract(p.xz + 0.5) - 0.5);
+    let w = max(0.02, footprint);
+    let line = 1.0 - smoothstep(w * 0.5, w * 1.5, min(g.x, g.y));
+    return mix(vec3f(0.22), vec3f(0.42), line);
+}
+
+fn shade(p: vec3f, n: vec3f, view: vec3f, base: vec3f) -> vec3f {
+    let to_l = params.light_pos.xyz - p;
+    let dist_l = length(to_l);
+    let l = to_l / dist_l;
+    let diffuse = max(dot(n, l), 0.0);
+    let h = normalize(l + view);
+    let specular = select(0.0, pow(max(dot(n, h), 0.0), SHININESS), diffuse > 0.0);
+    var lit = 1.0;
+    if ((params.flags & FLAG_SHADOWS) != 0u && diffuse > 0.0) {
+        lit = 0.5 + 0.5 * soft_shadow(p + n * 0.002, l, dist_l);  // shadowed points keep half their light
+    }
+    let lc = params.light_color.rgb;
+    return base * lc * (AMBIENT + lit * diffuse) + lc * (lit * 0.5 * specular);
+}
+
+@compute @workgroup_size(8, 8)
+fn render(@builtin(global_invocation_id) gid: vec3u) {
+    if (gid.x >= params.size.x || gid.y >= params.size.y) {
+        return;
+    }
+    let res = vec2f(params.size);
+    let px = vec2f(gid.xy) + 0.5;
+    let tan_half = params.eye.w;
+    let u = (2.0 * px.x / res.x - 1.0) * tan_half * params.forward.w;
+    let v = (1.0 - 2.0 * px.y / res.y) * tan_half;
+    let ro = params.eye.xyz;
+    let rd = normalize(params.forward.xyz + u * params.right.xyz + v * params.up.xyz);
+    let pixel_angle = 2.0 * tan_half / res.y;
+
+    // march the scene only inside its box and before the floor
+    let t_floor = floor_hit(ro, rd);
+    let span = box_span(ro, rd, 1e-3);
+    var t = span.x;
+    let t_end = min(min(span.y, t_floor), MAX_DISTANCE);
+    var hit = false;
+    var on_floor = false;
+    for (var i = 0u; i < params.max_steps && t <= t_end; i++) {
+        let d = scene_distance(ro + rd * t);
+        if (d < 1e-4 * t + 1e-5) {
+            t += d;  // one more step: the hit point lands on the surface to second order
+            hit = true;
+            break;
+        }
+        t += d;
+    }
+    if (!hit && t_floor < MAX_DISTANCE) {
+        t = t_floor;
+        hit = true;
+        on_floor = true;
+    }
+
+    let pix = vec2i(gid.xy);
+    if (!hit) {
+        let sky = mix(params.bg_bottom.rgb, params.bg_top.rgb, clamp(rd.y * 0.5 + 0.5, 0.0, 1.0));
+        textureStore(out_color, pix, vec4f(sky, 1.0));
+        textureStore(out_depth, pix, vec4f(1e30, 0.0, 0.0, 0.0));
+        textureStore(out_id, pix, vec4i(-1, 0, 0, 0));
+        return;
+    }
+    let p = ro + rd * t;
+    var color: vec3f;
+    var id = FLOOR_ID;
+    if (on_floor) {
+        id = FLOOR_ID;
+        let n = vec3f(0.0, sign(ro.y - FLOOR_Y), 0.0);
+        color = shade(p, n, -rd, floor_color(p, t * pixel_angle));
+    } else {
+        let s = scene_sample(p);
+        id = s.id;
+        let n = scene_normal(p, max(1e-4, 1e-4 * t));
+        var base = s.color;
+        if ((s.flags & 1) != 0) {
+            base = mix(base, vec3f(1.0, 0.6, 0.1), 0.35);  // selected: tint towards orange
+        }
+        color = shade(p, n, -rd, base);
+    }
+    textureStore(out_color, pix, vec4f(clamp(color, vec3f(0.0), vec3f(1.0)), 1.0));
+    textureStore(out_depth, pix, vec4f(t, 0.0, 0.0, 0.0));
+    textureStore(out_id, pix, vec4i(id, 0, 0, 0));
+}
