@@ -72,6 +72,9 @@ def vec3(value: Any) -> tuple[float, float, float]:
 
 
 def positive_vec3(value: Any) -> tuple[float, float, float]:
+    """Three sizes; one number stands for all three (a cube, a sphere-like ellipsoid)."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        value = (value, value, value)
     return _vector(value, 3, positive)  # type: ignore[return-value]
 
 

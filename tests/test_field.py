@@ -1,0 +1,79 @@
+"""copper.distance on the GPU against the numpy reference, and the bounds the renderer relies on."""
+
+import numpy as np
+import pytest
+
+import copper
+from copper import sdf
+from copper.gpu.field import FieldEvaluator
+from copper.sdf.bounds import all_shape_bounds
+
+from random_scenes import all_kinds_scene, random_scene
+
+TOL = 1e-4
+
+
+def _points(rng, scene, n=3000):
+    box = sdf.shape_bounds(scene)
+    lo, hi = (np.full(3, -3.0), np.full(3, 3.0)) if box is None else (box[0] - 1, box[1] + 1)
+    near = rng.uniform(lo, hi, (n, 3))
+    return near
+
+
+@pytest.fixture(scope="module")
+def brute():
+    return FieldEvaluator(accelerate=False)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_gpu_field_matches_numpy_on_random_scenes(seed):
+    rng = np.random.default_rng(seed)
+    scene = random_scene(rng, n=int(rng.integers(3, 10)), depth=2) if seed % 5 else all_kinds_scene(rng)
+    p = _points(rng, scene)
+    d_gpu, rgb_gpu, id_gpu = copper.field(scene, p)
+    d_ref, rgb_ref, id_ref = sdf.evaluate(scene, p)
+    finite = d_ref < 1e9
+    assert np.max(np.abs(d_gpu[finite] - d_ref[finite])) < TOL
+    assert np.all(d_gpu[~finite] > 1e9)
+    # colours and ids agree wherever the fold's choice is not a near tie in float32
+    same = id_gpu == id_ref
+    assert same.mean() > 0.995
+    assert np.max(np.abs(rgb_gpu[same] - rgb_ref[same])) < 1e-3
+
+
+def test_culling_is_exact(brute, rng):
+    """Skipping what the boxes rule out changes nothing but float rounding (the two shaders compile apart)."""
+    for _ in range(5):
+        scene = random_scene(rng, n=12, depth=2)
+        p = _points(rng, scene, 5000)
+        fast = copper.field(scene, p)
+        slow = brute.evaluate(scene, p)
+        assert np.max(np.abs(fast[0] - slow[0])) < 1e-5
+        assert np.array_equal(fast[2], slow[2])
+
+
+def test_distance_of_simple_shapes(rng):
+    p = np.array([[0, 0, 0], [2, 0, 0], [0, 3, 0]])
+    assert np.allclose(copper.distance(copper.sphere(1), p), [-1, 1, 2], atol=1e-6)
+    moved = copper.box(0.5).scaled(2).translated(1, 0, 0)  # half-extent 1 around x = 1
+    assert np.allclose(copper.distance(moved, [[3, 0, 0], [1, 0, 0]]), [1, -1], atol=1e-6)
+    assert copper.distance(copper.sphere(1), np.zeros((0, 3))).shape == (0,)
+    with pytest.raises(ValueError, match="finite"):
+        copper.distance(copper.sphere(1), [[np.nan, 0, 0]])
+
+
+def test_bounds_hold_the_field(rng):
+    """Outside a node's box its computed field is at least the distance to the box (what culling needs)."""
+    for _ in range(10):
+        scene = random_scene(rng, n=6, depth=2)
+        for node in scene.root.children:
+            box = all_shape_bounds(node)[node.id]
+            p = rng.uniform(-6, 6, (4000, 3))
+            d = sdf.distance(node, p) if node.visible else None
+            if box is None:
+                assert np.all(d > 1e9)
+                continue
+            outside = np.linalg.norm(np.maximum(np.maximum(box[0] - p, p - box[1]), 0), axis=1)
+            out = outside > 0
+            assert out.sum() > 1000
+            assert np.all(d[out] >= outside[out] - 1e-9)

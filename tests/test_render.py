@@ -1,0 +1,153 @@
+"""The renderer: pixels, depth and ids against analytic answers; reference images; acceleration."""
+
+import math
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import copper
+from copper.examples import load_example
+from copper.gpu.renderer import Renderer
+from copper.scene import Camera, Group, Scene
+
+from random_scenes import random_scene
+
+REFS = __import__("pathlib").Path(__file__).parent / "references"
+
+
+def _analytic_scene(floor=False):
+    cam = Camera(target=(0, 0, 0), yaw=0, pitch=0, distance=5, fov=40)
+    s = Scene(Group(children=[copper.sphere(1, id=7)]), floor=floor, camera=cam)
+    s.render.shadows = False
+    return s
+
+
+def test_sphere_silhouette_matches_the_analytic_projection():
+    w = h = 161
+    frame = copper.render(_analytic_scene(), (w, h), frame=True)
+    mask = frame.ids == 7
+    assert set(np.unique(frame.ids)) == {-1, 7}
+    # a sphere of radius 1 seen from 5 away: half-angle asin(1/5); its outline is a circle in the image
+    expected = math.tan(math.asin(1 / 5)) / math.tan(math.radians(20)) * h / 2
+    measured_area = math.sqrt(mask.sum() / math.pi)
+    row = np.nonzero(mask[h // 2])[0]
+    measured_row = (row[-1] - row[0] + 1) / 2
+    assert abs(measured_area - expected) < 1.0
+    assert abs(measured_row - expected) < 1.0
+
+
+def test_centre_depth_equals_the_distance_to_the_surface():
+    frame = copper.render(_analytic_scene(), (161, 161), frame=True)
+    assert abs(frame.depth[80, 80] - 4.0) < 1e-3
+    assert np.isinf(frame.depth[0, 0]) and frame.ids[0, 0] == -1
+
+
+def _analytic_ids(scene, w, h):
+    """Expected ids by ray casting spheres and the floor plane in numpy, with each ray's margin."""
+    cam = scene.camera
+    ids = np.full((h, w), -1)
+    margin = np.full((h, w), np.inf)
+    for y in range(h):
+        for x in range(w):
+            o, d = cam.ray(x + 0.5, y + 0.5, w, h)
+            best = np.inf
+            for node in scene.root.children:
+                c = np.asarray(node.position)
+                b = d @ (o - c)
+                disc = b * b - ((o - c) @ (o - c) - node.radius**2)
+                closest = math.sqrt(max((o - c) @ (o - c) - b * b, 0))
+                margin[y, x] = min(margin[y, x], abs(closest - node.radius))
+                if disc > 0:
+                    t = -b - math.sqrt(disc)
+                    if 0 < t < best:
+                        best, ids[y, x] = t, node.id
+            if scene.floor and d[1] < 0:
+                t = (-1 - o[1]) / d[1]
+                if t < best and t < 100:
+                    ids[y, x] = 0
+    return ids, margin
+
+
+def test_id_image_is_exact_on_an_analytic_scene():
+    scene = Scene(Group(children=[copper.sphere(0.8, id=11, position=(-1.2, 0, 0)),
+                                  copper.sphere(0.6, id=12, position=(1.0, 0.2, 0.5)),
+                                  copper.sphere(0.5, id=13, position=(0, 0.3, -1.5))]),
+                  floor=True, camera=Camera(yaw=20, pitch=25, distance=6, fov=50))
+    w, h = 96, 64
+    frame = copper.render(scene, (w, h), frame=True)
+    expected, margin = _analytic_ids(scene, w, h)
+    clear = margin > 1e-3
+    assert clear.mean() > 0.99
+    assert np.array_equal(frame.ids[clear], expected[clear])
+    assert {0, 11, 12, 13} <= set(np.unique(frame.ids))
+
+
+def test_render_is_deterministic_and_settings_apply():
+    scene = _analytic_scene(floor=True)
+    scene.camera.pitch = 30
+    a = copper.render(scene, (80, 60), frame=True)
+    b = copper.render(scene, (80, 60), frame=True)
+    assert np.array_equal(a.color, b.color) and np.array_equal(a.ids, b.ids)
+    assert (a.ids == 0).sum() > 500  # the floor is there
+    scene.floor = False
+    assert (copper.render(scene, (80, 60), frame=True).ids == 0).sum() == 0
+    # shadows darken the floor under the sphere
+    scene.floor = True
+    scene.render.shadows = True
+    lit = copper.render(scene, (80, 60), frame=True)
+    under = (a.ids == 0) & (lit.ids == 0)
+    assert lit.color[under, :3].astype(int).sum() < a.color[under, :3].astype(int).sum() * 0.97
+
+
+def test_selection_tints_only_the_selected_node():
+    scene = Scene(Group(children=[copper.sphere(0.8, id=21, position=(-1, 0, 0)),
+                                  copper.sphere(0.8, id=22, position=(1, 0, 0))]), floor=False)
+    plain = copper.render(scene, (96, 64), frame=True)
+    sel = copper.render(scene, (96, 64), frame=True, selected={22})
+    changed = np.any(plain.color != sel.color, axis=-1)
+    assert changed[plain.ids == 22].mean() > 0.9
+    assert not changed[plain.ids != 22].any()
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_accelerated_image_equals_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    scene = random_scene(rng, n=10, depth=2, floor=True)
+    scene.camera = Camera(yaw=35, pitch=25, distance=9)
+    fast = Renderer().render(scene, (96, 64))
+    slow = Renderer(accelerate=False).render(scene, (96, 64))
+    assert (fast.ids == slow.ids).mean() >= 0.999
+    close = np.all(np.abs(fast.color.astype(int) - slow.color.astype(int)) <= 2, axis=-1)
+    assert close.mean() >= 0.995
+
+
+def _compare_reference(name, image, regen, output_dir, tolerance=2, max_bad=0.001):
+    """At most ``max_bad`` of the pixels may differ by more than ``tolerance``/255 in any channel."""
+    ref_path = REFS / f"{name}.png"
+    if regen or not ref_path.exists():
+        if not regen:
+            pytest.fail(f"no reference {ref_path}; run pytest --regen-references")
+        Image.fromarray(image).save(ref_path)
+        return
+    ref = np.asarray(Image.open(ref_path).convert("RGBA"))
+    diff = np.abs(ref.astype(int) - image.astype(int)).max(axis=-1)
+    bad = (diff > tolerance).mean()
+    if bad > max_bad:
+        Image.fromarray(image).save(output_dir / f"{name}.actual.png")
+        Image.fromarray(np.clip(diff * 16, 0, 255).astype(np.uint8)).save(output_dir / f"{name}.diff.png")
+        pytest.fail(f"{name}: {bad:.2%} of pixels differ by more than {tolerance}/255 "
+                    f"(see {output_dir}/{name}.diff.png)")
+
+
+@pytest.mark.parametrize("example", ["demo.copper.json", "original.copper"])
+def test_shipped_examples_match_their_reference_images(example, regen, output_dir):
+    image = copper.render(load_example(example), (160, 90))
+    assert image.shape == (90, 160, 4)
+    _compare_reference(example.split(".")[0], image, regen, output_dir)
+
+
+def test_bad_sizes_are_refused():
+    for size in [(0, 10), (10, -1), (100000, 10), "big"]:
+        with pytest.raises(ValueError, match="size"):
+            copper.render(copper.sphere(1), size)
