@@ -77,3 +77,32 @@ def test_bounds_hold_the_field(rng):
             out = outside > 0
             assert out.sum() > 1000
             assert np.all(d[out] >= outside[out] - 1e-9)
+
+
+def test_long_hard_union_runs_become_a_bvh_with_the_same_field(rng):
+    from copper.gpu.program import CODE_PUSH, encode
+    from copper.scene import Group, Scene
+
+    from random_scenes import random_primitive
+
+    def run(n):
+        prims = [random_primitive(rng) for _ in range(n)]
+        for p in prims:
+            p.op, p.k = "union", 0.0
+            p.position = tuple(rng.uniform(-8, 8, 3))
+        return prims
+
+    inner = Group(children=run(40))
+    cutter = random_primitive(rng)
+    cutter.op, cutter.k = "subtract", 0.2
+    blob = random_primitive(rng)
+    blob.op, blob.k = "union", 0.4
+    scene = Scene(Group(children=[*run(60), blob, *run(30), cutter, inner, *run(20)]), floor=False)
+    program = encode(scene)
+    pushes = int((program.data.view(np.int32)[:, 28] == CODE_PUSH).sum())
+    assert pushes >= 10  # regrouped
+    p = rng.uniform(-9, 9, (20000, 3))
+    d, _, ids = copper.field(scene, p)
+    d_ref, _, id_ref = sdf.evaluate(scene, p)
+    assert np.max(np.abs(d - d_ref)) < TOL
+    assert (ids == id_ref).mean() > 0.999

@@ -1,9 +1,15 @@
 """Flattens a scene tree into the instruction list that ``wgsl/scene.wgsl`` interprets.
 
-Each primitive becomes one instruction carrying its world-to-local map (so transforms of groups are
-folded into their primitives), its sizes, colour, op and k in world units. A group with children becomes
-PUSH, its children, POP (with the group's op and k). Hidden nodes are left out. Every edit of the scene
-rewrites this array; no shader changes.
+Each primitive becomes one instruction carrying its world-to-local map (so the transforms of its groups
+are folded into it), its sizes, colour, op and k in world units. A group becomes PUSH, its children, POP
+(with the group's op and k). Every instruction carries the world box of what it folds in, and a PUSH the
+index after its POP, so the interpreter can skip what cannot change the result.
+
+Runs of hard unions (k = 0) are associative and commutative, so a long run is regrouped into a bounding
+volume hierarchy of PUSH/POP pairs: the interpreter then visits O(log n) boxes per step instead of n, and
+the field is the same (min is min in any order). Smooth unions, subtractions and intersections keep their
+place in the fold. Hidden nodes are left out. Every edit of the scene rewrites this array; no shader
+changes. The heavy parts (transforms, boxes) are vectorised so that re-encoding stays within a frame.
 """
 
 from __future__ import annotations
@@ -12,8 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..scene import Group, Node, Primitive, Scene, transform
-from ..sdf.bounds import all_shape_bounds
+from ..scene import Group, Node, Primitive, Scene
+from ..sdf.primitives import local_bounds
 
 INST_FLOATS = 32  # 128 bytes, the layout of struct Inst
 PRIM_CODES = {"sphere": 1, "box": 2, "roundbox": 3, "cylinder": 4, "cone": 5, "torus": 6, "capsule": 7,
@@ -23,6 +29,9 @@ OP_CODES = {"union": 0, "subtract": 1, "intersect": 2}
 FLAG_SELECTED = 1
 JUMP_SHIFT = 8
 NOWHERE = 1e9  # the box centre of what draws nothing: always skipped
+STACK = 32  # the interpreter's stack (scene.wgsl); user nesting is at most copper.scene.MAX_DEPTH
+BVH_MIN_RUN = 8  # shorter runs of hard unions stay flat
+BVH_FANOUT = 8
 
 
 @dataclass
@@ -36,12 +45,6 @@ class Program:
     @property
     def count(self) -> int:
         return len(self.nodes)
-
-    def buffer_bytes(self) -> bytes:
-        """At least one instruction's worth, since WebGPU buffers cannot be empty."""
-        if self.count == 0:
-            return bytes(INST_FLOATS * 4)
-        return self.data.tobytes()
 
 
 def _params(node: Primitive) -> list[float]:
@@ -65,69 +68,257 @@ def _params(node: Primitive) -> list[float]:
     return p0 + [0.0] * (4 - len(p0))
 
 
-def _set_jump(row: np.ndarray, after_pop: int) -> None:
-    ints = row.view(np.int32)
-    ints[31] = (ints[31] & ((1 << JUMP_SHIFT) - 1)) | (after_pop << JUMP_SHIFT)
+def _quat_matrices(q: np.ndarray) -> np.ndarray:
+    """(n, 4) unit quaternions (w, x, y, z) to (n, 3, 3) rotation matrices."""
+    w, x, y, z = q.T
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+    ], -2)
+
+
+def _local_boxes(prims: list[Primitive]) -> tuple[np.ndarray, np.ndarray]:
+    """Centres and half extents (n, 3) of the primitives' boxes in their own frames."""
+    centre, half = np.zeros((len(prims), 3)), np.zeros((len(prims), 3))
+    spheres = [j for j, p in enumerate(prims) if p.kind == "sphere"]
+    if spheres:  # the common case at scale, without a call a node
+        half[spheres] = np.array([prims[j].radius for j in spheres])[:, None]
+    for j, p in enumerate(prims):
+        if p.kind != "sphere":
+            lo, hi = local_bounds(p.kind, p.sizes())
+            centre[j], half[j] = (lo + hi) / 2, (hi - lo) / 2
+    return centre, half
+
+
+class _Tree:
+    """The visible nodes in fold order with their parents and world transforms."""
+
+    def __init__(self, root: Node):
+        self.nodes: list[Node] = []
+        self.parent: list[int] = []
+        self.depth: list[int] = []
+        self.children: dict[int, list[int]] = {}
+        stack = [(root, -1, 0)]
+        while stack:  # depth first, children in order
+            node, parent, depth = stack.pop()
+            i = len(self.nodes)
+            self.nodes.append(node)
+            self.parent.append(parent)
+            self.depth.append(depth)
+            if parent >= 0:
+                self.children[parent].append(i)
+            if isinstance(node, Group):
+                self.children[i] = []
+                for c in reversed([c for c in node.children if c.visible]):
+                    stack.append((c, i, depth + 1))
+        n = len(self.nodes)
+        pos = np.array([nd.position for nd in self.nodes], dtype=np.float64).reshape(n, 3)
+        rot = _quat_matrices(np.array([nd.rotation for nd in self.nodes], dtype=np.float64).reshape(n, 4))
+        scale = np.array([nd.scale for nd in self.nodes], dtype=np.float64)
+        # world map of each node's frame: world = A @ local + t, A = s R (composed down the tree)
+        self.a = np.empty((n, 3, 3))
+        self.t = np.empty((n, 3))
+        self.s = np.empty(n)
+        depth_arr = np.array(self.depth)
+        parent_arr = np.array(self.parent)
+        for d in range(int(depth_arr.max()) + 1 if n else 0):
+            idx = np.nonzero(depth_arr == d)[0]
+            local_a = rot[idx] * scale[idx, None, None]
+            if d == 0:
+                self.a[idx], self.t[idx], self.s[idx] = local_a, pos[idx], scale[idx]
+            else:
+                p = parent_arr[idx]
+                self.a[idx] = self.a[p] @ local_a
+                self.t[idx] = np.einsum("nij,nj->ni", self.a[p], pos[idx]) + self.t[p]
+                self.s[idx] = self.s[p] * scale[idx]
+        # the scale of each node's parent frame: k is in those units
+        self.parent_s = np.where(parent_arr >= 0, self.s[np.maximum(parent_arr, 0)], 1.0) if n else np.zeros(0)
+        self._boxes()
+
+    def _boxes(self) -> None:
+        """World boxes (lo, hi) of every node; empty boxes have lo > hi (see ``copper.sdf.bounds``)."""
+        n = len(self.nodes)
+        self.lo = np.full((n, 3), np.inf)
+        self.hi = np.full((n, 3), -np.inf)
+        prims = [i for i, nd in enumerate(self.nodes) if isinstance(nd, Primitive)]
+        if prims:
+            centre, half = _local_boxes([self.nodes[i] for i in prims])
+            a = self.a[prims]
+            c = np.einsum("nij,nj->ni", a, centre) + self.t[prims]
+            e = np.einsum("nij,nj->ni", np.abs(a), half)
+            self.lo[prims], self.hi[prims] = c - e, c + e
+        # groups, deepest first, folding their children's boxes as the fold folds their fields
+        for g in sorted(self.children, key=lambda i: -self.depth[i]):
+            self.lo[g], self.hi[g] = self._fold_boxes(self.children[g])
+        self.is_empty = ~np.all(self.lo <= self.hi, axis=1)
+
+    def _fold_boxes(self, kids: list[int]) -> tuple[np.ndarray, np.ndarray]:
+        lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+        j = 0
+        while j < len(kids):
+            op = self.nodes[kids[j]].op
+            if op != "union":
+                c = kids[j]
+                if op == "intersect" and not np.all(self.lo[c] <= self.hi[c]):
+                    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+                j += 1
+                continue
+            end = j
+            while end < len(kids) and self.nodes[kids[end]].op == "union":
+                end += 1
+            run = np.array(kids[j:end])
+            j = end
+            # each union grows the box by its k after taking the child in: a child's box grows by the k
+            # of itself and of every union after it (the first one into an empty box grows by none)
+            k = np.array([self.nodes[c].k for c in run]) * self.parent_s[run]
+            suffix = np.cumsum(k[::-1])[::-1]
+            had = np.all(lo <= hi)
+            if not had:
+                suffix = suffix - k[0] * (np.arange(len(run)) == 0)
+            full = ~np.any(self.lo[run] > self.hi[run], axis=1)
+            if not full.any():
+                continue
+            clo = (self.lo[run] - suffix[:, None])[full].min(axis=0)
+            chi = (self.hi[run] + suffix[:, None])[full].max(axis=0)
+            if had:
+                lo, hi = np.minimum(lo - suffix[0], clo), np.maximum(hi + suffix[0], chi)
+            else:
+                lo, hi = clo, chi
+        return lo, hi
+
+    def empty(self, i: int) -> bool:
+        return bool(self.is_empty[i])
+
+
+def _morton_order(centres: np.ndarray) -> np.ndarray:
+    """Indices that sort points along a Z-order curve (10 bits an axis): near in order, near in space."""
+    lo, hi = centres.min(axis=0), centres.max(axis=0)
+    q = ((centres - lo) / np.maximum(hi - lo, 1e-12) * 1023).astype(np.uint64)
+    code = np.zeros(len(centres), dtype=np.uint64)
+    for bit in range(10):
+        for axis in range(3):
+            code |= ((q[:, axis] >> np.uint64(bit)) & np.uint64(1)) << np.uint64(3 * bit + axis)
+    return np.argsort(code, kind="stable")
 
 
 def encode(scene: Scene | Node, selected: set[int] | frozenset[int] = frozenset()) -> Program:
     """The instruction list of ``scene``; nodes whose id is in ``selected`` carry the selected flag."""
     root = scene.root if isinstance(scene, Scene) else scene
-    boxes = all_shape_bounds(root)
-    rows: list[np.ndarray] = []
-    nodes: list[Node] = []
+    if not root.visible:
+        return Program(np.zeros((0, INST_FLOATS), np.float32))
+    tree = _Tree(root)
+    depth_below = _depth_below(tree)
+    # one record per instruction: (code, tree index, op, k in world units, box); a box is a tree index
+    # (>= 0) or -1 - an index into extra_boxes (the regrouped unions)
+    records: list[tuple[int, int, int, float, int]] = []
+    extra_boxes: list[tuple[np.ndarray, np.ndarray]] = []
+    jumps: list[tuple[int, int]] = []
+    union = OP_CODES["union"]
 
-    def emit(node: Node, code: int, op: str, k_world: float, a: np.ndarray | None = None,
-             b: np.ndarray | None = None, scale: float = 1.0) -> None:
-        row = np.zeros(INST_FLOATS, dtype=np.float32)
-        ints = row.view(np.int32)
-        if a is not None:
-            row[0:12] = np.concatenate([a, b[:, None]], axis=1).reshape(-1)
-        if isinstance(node, Primitive) and code != CODE_POP:
-            p0 = _params(node)
-            row[12:16] = p0
-            row[20:23] = node.color
-        box = boxes.get(node.id)
-        if box is None:
-            row[16:19] = NOWHERE
-        else:
-            row[16:19] = (box[0] + box[1]) / 2
-            row[25:28] = (box[1] - box[0]) / 2
-        row[23] = k_world
-        row[24] = scale
-        ints[28:32] = (code, OP_CODES[op], node.id, FLAG_SELECTED if node.id in selected else 0)
-        rows.append(row)
-        nodes.append(node)
-
-    def walk(node: Node, a: np.ndarray, b: np.ndarray, s: float, parent_scale: float, top: bool) -> None:
-        # this node's world-to-local map: local = R^T (parent_local - t) / scale
-        rt = transform.matrix(node.rotation).T / node.scale
-        a = rt @ a
-        b = rt @ (b - np.asarray(node.position))
-        s = s * node.scale
-        k_world = node.k * parent_scale
+    def node_instructions(i: int, depth: int) -> None:
+        node = tree.nodes[i]
+        k = node.k * tree.parent_s[i]
+        op = OP_CODES[node.op]
         if isinstance(node, Primitive):
-            emit(node, PRIM_CODES[node.kind], node.op, k_world, a, b, s)
+            records.append((PRIM_CODES[node.kind], i, op, k, i))
             return
-        assert isinstance(node, Group)
-        children = [c for c in node.children if c.visible]
-        if not top:
-            if not children:  # an empty group is the empty field: folding it changes only an intersect
-                if node.op == "intersect":
-                    push = len(rows)
-                    emit(node, CODE_PUSH, node.op, k_world)
-                    emit(node, CODE_POP, node.op, k_world)
-                    _set_jump(rows[push], len(rows))
-                return
-            push = len(rows)
-            emit(node, CODE_PUSH, node.op, k_world)
-        for c in children:
-            walk(c, a, b, s, s, False)
-        if not top:
-            emit(node, CODE_POP, node.op, k_world)
-            _set_jump(rows[push], len(rows))
+        kids = tree.children[i]
+        if not kids and node.op != "intersect":  # the empty field changes only an intersect
+            return
+        push = len(records)
+        records.append((CODE_PUSH, i, op, k, i))
+        group_body(kids, depth + 1, i)
+        records.append((CODE_POP, i, op, k, i))
+        jumps.append((push, len(records)))
 
-    if root.visible:
-        walk(root, np.eye(3), np.zeros(3), 1.0, 1.0, True)
-    data = np.stack(rows) if rows else np.zeros((0, INST_FLOATS), dtype=np.float32)
-    return Program(data, nodes, boxes.get(root.id) if root.visible else None)
+    def group_body(kids: list[int], depth: int, g: int) -> None:
+        run: list[int] = []
+        for c in kids + [-1]:
+            node = tree.nodes[c] if c >= 0 else None
+            if node is not None and node.op == "union" and node.k == 0.0 and not tree.is_empty[c]:
+                run.append(c)
+                continue
+            if run:
+                levels = int(np.ceil(np.log(len(run)) / np.log(BVH_FANOUT)))
+                if len(run) >= BVH_MIN_RUN and depth + levels + max(depth_below[c] for c in run) < STACK:
+                    items = np.array(run)
+                    order = items[_morton_order((tree.lo[items] + tree.hi[items]) / 2)]
+                    bvh(order, depth, g)
+                else:
+                    for r in run:
+                        node_instructions(r, depth)
+                run = []
+            if node is not None:
+                node_instructions(c, depth)
+
+    def bvh(items: np.ndarray, depth: int, g: int) -> None:
+        """Hard-union items (in Z order) as nested PUSH/POP unions: up to BVH_FANOUT parts of a power of
+        BVH_FANOUT items each, so that the leaves hold BVH_FANOUT primitives."""
+        if len(items) <= BVH_FANOUT:
+            for c in items:
+                node_instructions(int(c), depth)
+            return
+        chunk = BVH_FANOUT ** int(np.ceil(np.log(len(items)) / np.log(BVH_FANOUT)) - 1)
+        for start in range(0, len(items), chunk):
+            part = items[start:start + chunk]
+            if len(part) == 1:
+                node_instructions(int(part[0]), depth)
+                continue
+            extra_boxes.append((tree.lo[part].min(axis=0), tree.hi[part].max(axis=0)))
+            box = -len(extra_boxes)
+            push = len(records)
+            records.append((CODE_PUSH, g, union, 0.0, box))
+            bvh(part, depth + 1, g)
+            records.append((CODE_POP, g, union, 0.0, box))
+            jumps.append((push, len(records)))
+
+    if isinstance(root, Group):
+        group_body(tree.children[0], 0, 0)
+    else:
+        node_instructions(0, 0)
+    return _pack(tree, records, extra_boxes, jumps, selected)
+
+
+def _depth_below(tree: _Tree) -> list[int]:
+    """How many PUSH levels each node's own instructions open (0 for a primitive)."""
+    below = [0] * len(tree.nodes)
+    for g in sorted(tree.children, key=lambda i: -tree.depth[i]):
+        below[g] = 1 + max((below[c] for c in tree.children[g]), default=0)
+    return below
+
+
+def _pack(tree: _Tree, records, extra_boxes, jumps, selected) -> Program:
+    n = len(records)
+    data = np.zeros((n, INST_FLOATS), dtype=np.float32)
+    ints = data.view(np.int32)
+    nodes = [tree.nodes[r[1]] for r in records]
+    if n:
+        code, owner, op, k, box = (np.array(col) for col in zip(*records))
+        all_lo = np.concatenate([tree.lo, np.array([b[0] for b in extra_boxes]).reshape(-1, 3)[::-1]])
+        all_hi = np.concatenate([tree.hi, np.array([b[1] for b in extra_boxes]).reshape(-1, 3)[::-1]])
+        # box -1 - j is extra box j: stored reversed after the tree's, it is row len(all) - 1 - j = box + len(all)
+        row = np.where(box >= 0, box, box + len(all_lo))
+        lo, hi = all_lo[row], all_hi[row]
+        empty = ~np.all(lo <= hi, axis=1)
+        data[:, 16:19] = np.where(empty[:, None], NOWHERE, (lo + hi) / 2)
+        data[:, 25:28] = np.where(empty[:, None], 0.0, (hi - lo) / 2)
+        data[:, 23] = k
+        ids = np.array([nd.id for nd in nodes])
+        flags = np.isin(ids, list(selected)).astype(np.int64) * FLAG_SELECTED if selected else np.zeros(n, np.int64)
+        if jumps:
+            push, after = np.array(jumps).T
+            flags[push] |= after << JUMP_SHIFT
+        ints[:, 28], ints[:, 29], ints[:, 30], ints[:, 31] = code, op, ids, flags
+        prim = code < CODE_PUSH
+        pi = owner[prim]
+        # world-to-local of a uniformly scaled rotation: A^-1 = A^T / s^2
+        inv = np.transpose(tree.a[pi], (0, 2, 1)) / (tree.s[pi] ** 2)[:, None, None]
+        b = -np.einsum("nij,nj->ni", inv, tree.t[pi])
+        data[prim, 0:12] = np.concatenate([inv, b[:, :, None]], axis=2).reshape(-1, 12)
+        prim_nodes = [tree.nodes[i] for i in pi]
+        data[prim, 12:16] = np.array([_params(nd) for nd in prim_nodes]).reshape(-1, 4)
+        data[prim, 20:23] = np.array([nd.color for nd in prim_nodes]).reshape(-1, 3)
+        data[prim, 24] = tree.s[pi]
+    bounds = None if tree.is_empty[0] else (tree.lo[0].copy(), tree.hi[0].copy())
+    return Program(data, nodes, bounds)

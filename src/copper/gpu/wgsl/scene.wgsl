@@ -14,7 +14,7 @@ const PRIM_CAPSULE: i32 = 7;
 const PRIM_ELLIPSOID: i32 = 8;
 const CODE_PUSH: i32 = 16;   // open a group: a new empty running result
 const CODE_POP: i32 = 17;    // close it: fold it into the one below with op and k
-const STACK: i32 = 16;       // copper.scene.MAX_DEPTH
+const STACK: i32 = 32;       // copper.gpu.program.STACK
 
 struct Inst {
     m0: vec4f,        // rows of the world-to-local affine map: local = (dot(m0.xyz, p) + m0.w, ...)
@@ -51,26 +51,27 @@ fn primitive_distance(kind: i32, q: vec3f, p0: vec4f) -> f32 {
     }
 }
 
-fn inst_distance(inst: Inst, p: vec3f) -> f32 {
-    let q = vec3f(dot(inst.m0.xyz, p) + inst.m0.w, dot(inst.m1.xyz, p) + inst.m1.w,
-                  dot(inst.m2.xyz, p) + inst.m2.w);
-    return primitive_distance(inst.code.x, q, inst.p0) * inst.misc.x;
+// Instructions are read field by field, so that a skipped one costs its box and code, not 128 bytes.
+fn inst_distance(i: u32, kind: i32, p: vec3f) -> f32 {
+    let m0 = insts[i].m0;
+    let m1 = insts[i].m1;
+    let m2 = insts[i].m2;
+    let q = vec3f(dot(m0.xyz, p) + m0.w, dot(m1.xyz, p) + m1.w, dot(m2.xyz, p) + m2.w);
+    return primitive_distance(kind, q, insts[i].p0) * insts[i].misc.x;
 }
 
 // True where folding the instruction into running distance d1 provably leaves d1 as it is: outside its
 // bounding box every node's field is at least the distance to that box, so a union (smooth: within k)
 // or a subtraction that the box keeps away cannot reach the result. Inside the box nothing is known.
-fn skip(inst: Inst, p: vec3f, d1: f32) -> bool {
+fn skip(i: u32, op: i32, k: f32, p: vec3f, d1: f32) -> bool {
     if (scene_info.cull == 0u) {
         return false;
     }
-    let q = abs(p - inst.box_c.xyz) - inst.misc.yzw;
+    let q = abs(p - insts[i].box_c.xyz) - insts[i].misc.yzw;
     let dbox = length(max(q, vec3f(0.0)));
     if (dbox <= 0.0) {
         return false;
     }
-    let k = inst.color_k.w;
-    let op = inst.code.y;
     if (op == OP_UNION) {
         return dbox >= d1 + k;
     }
@@ -90,11 +91,10 @@ fn scene_sample(p: vec3f) -> Sample {
         if (i >= scene_info.count) {
             break;
         }
-        let inst = insts[i];
-        let code = inst.code;
-        i++;
+        let code = insts[i].code;
+        let k = insts[i].color_k.w;
         if (code.x == CODE_PUSH) {
-            if (skip(inst, p, stack[sp].d)) {
+            if (skip(i, code.y, k, p, stack[sp].d)) {
                 i = u32(code.w >> 8u);
                 continue;
             }
@@ -103,11 +103,12 @@ fn scene_sample(p: vec3f) -> Sample {
         } else if (code.x == CODE_POP) {
             let top = stack[sp];
             sp = max(sp - 1, 0);
-            stack[sp] = fold(stack[sp], top, code.y, inst.color_k.w);
-        } else if (!skip(inst, p, stack[sp].d)) {
-            let b = Sample(inst_distance(inst, p), inst.color_k.rgb, code.z, code.w & 255);
-            stack[sp] = fold(stack[sp], b, code.y, inst.color_k.w);
+            stack[sp] = fold(stack[sp], top, code.y, k);
+        } else if (!skip(i, code.y, k, p, stack[sp].d)) {
+            let b = Sample(inst_distance(i, code.x, p), insts[i].color_k.rgb, code.z, code.w & 255);
+            stack[sp] = fold(stack[sp], b, code.y, k);
         }
+        i++;
     }
     return stack[0];
 }
@@ -122,11 +123,10 @@ fn scene_distance(p: vec3f) -> f32 {
         if (i >= scene_info.count) {
             break;
         }
-        let inst = insts[i];
-        let code = inst.code;
-        i++;
+        let code = insts[i].code;
+        let k = insts[i].color_k.w;
         if (code.x == CODE_PUSH) {
-            if (skip(inst, p, stack[sp])) {
+            if (skip(i, code.y, k, p, stack[sp])) {
                 i = u32(code.w >> 8u);
                 continue;
             }
@@ -135,10 +135,11 @@ fn scene_distance(p: vec3f) -> f32 {
         } else if (code.x == CODE_POP) {
             let top = stack[sp];
             sp = max(sp - 1, 0);
-            stack[sp] = fold_distance(stack[sp], top, code.y, inst.color_k.w);
-        } else if (!skip(inst, p, stack[sp])) {
-            stack[sp] = fold_distance(stack[sp], inst_distance(inst, p), code.y, inst.color_k.w);
+            stack[sp] = fold_distance(stack[sp], top, code.y, k);
+        } else if (!skip(i, code.y, k, p, stack[sp])) {
+            stack[sp] = fold_distance(stack[sp], inst_distance(i, code.x, p), code.y, k);
         }
+        i++;
     }
     return stack[0];
 }
