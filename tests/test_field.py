@@ -106,3 +106,22 @@ def test_long_hard_union_runs_become_a_bvh_with_the_same_field(rng):
     d_ref, _, id_ref = sdf.evaluate(scene, p)
     assert np.max(np.abs(d - d_ref)) < TOL
     assert (ids == id_ref).mean() > 0.999
+
+
+def test_deepest_nesting_evaluates_exactly(rng):
+    """Groups nested as deep as a scene may go, with a long union run inside (no room left for a BVH)."""
+    from copper.scene import MAX_DEPTH, Group, Scene
+
+    from random_scenes import random_primitive
+
+    inner = Group(children=[random_primitive(rng) for _ in range(12)])
+    for c in inner.children:
+        c.op, c.k = "union", 0.0
+    node = inner
+    for level in range(MAX_DEPTH - 2):
+        node = Group(children=[random_primitive(rng), node], position=tuple(rng.uniform(-0.2, 0.2, 3)),
+                     scale=1.05, op="union", k=0.1 * (level % 2))
+    scene = Scene(Group(children=[node]), floor=False)
+    p = rng.uniform(-4, 4, (5000, 3))
+    d, _, _ = copper.field(scene, p)
+    assert np.max(np.abs(d - sdf.distance(scene, p))) < TOL

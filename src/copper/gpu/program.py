@@ -29,7 +29,7 @@ OP_CODES = {"union": 0, "subtract": 1, "intersect": 2}
 FLAG_SELECTED = 1
 JUMP_SHIFT = 8
 NOWHERE = 1e9  # the box centre of what draws nothing: always skipped
-STACK = 32  # the interpreter's stack (scene.wgsl); user nesting is at most copper.scene.MAX_DEPTH
+STACK = 16  # the interpreter's stack (scene.wgsl); user nesting is at most copper.scene.MAX_DEPTH
 BVH_MIN_RUN = 8  # shorter runs of hard unions stay flat
 BVH_FANOUT = 8
 

@@ -55,37 +55,41 @@ fn floor_hit(ro: vec3f, rd: vec3f) -> f32 {
     return select(MAX_DISTANCE, t, t > 0.0);
 }
 
-fn scene_normal(p: vec3f, h: f32) -> vec3f {
-    // the tetrahedron of Inigo Quilez: four samples instead of six central differences
-    let k = vec2f(1.0, -1.0);
-    let n = k.xyy * scene_distance(p + k.xyy * h) + k.yyx * scene_distance(p + k.yyx * h)
-          + k.yxy * scene_distance(p + k.yxy * h) + k.xxx * scene_distance(p + k.xxx * h);
-    return normalize(n);
+// The march, the normal and the soft shadow all need the scene's distance at some point: one loop does
+// them all as phases and calls scene_distance() in one place, so the interpreter is compiled once
+// rather than six times, and lanes in different phases still run it together.
+const PHASE_MARCH: u32 = 0u;
+const PHASE_NORMAL: u32 = 1u;   // 1..4: the four taps of the tetrahedron gradient
+const PHASE_SHADOW: u32 = 5u;
+const PHASE_DONE: u32 = 6u;
+const SHADOW_STEPS: u32 = 48u;
+
+struct Shadow {
+    origin: vec3f,
+    dir: vec3f,
+    t: f32,
+    t_max: f32,
+    res: f32,
 }
 
-// Soft shadow towards the light: 1 lit, 0 fully in shadow. Like the original's march (t from 0.05 up to
-// 20, penumbra min(h / (softness t)) shaped by smoothstep) but with steps in [0.02, 2] instead of
-// [0.005, 0.5] and at most 48 of them: on the demo that is 2.7x faster and no pixel moves by more than 4/255.
-fn soft_shadow(p: vec3f, to_light: vec3f, light_distance: f32) -> f32 {
-    let softness = params.light_pos.w;
-    var res = 1.0;
-    var t = 0.05;
-    var t_max = min(20.0, light_distance);
+// Soft shadow towards the light, like the original's march (t from 0.05 up to 20, penumbra
+// min(h / (softness t)) shaped by smoothstep) but with steps in [0.02, 2] instead of [0.005, 0.5] and at
+// most 48 of them: on the demo that is 2.7x faster and no pixel moves by more than 4/255.
+fn shadow_start(p: vec3f, n: vec3f) -> Shadow {
+    let to_l = params.light_pos.xyz - p;
+    let dist_l = length(to_l);
+    let l = to_l / dist_l;
+    let origin = p + n * 0.002;
+    var t_max = min(20.0, dist_l);
     // where the shadow ray stays farther than its penumbra (softness * t) from the scene's box, nothing
     // darkens it; t is at most the distance to the far side of the box there
     let centre = 0.5 * (params.box_lo.xyz + params.box_hi.xyz);
-    let reach = length(p - centre) + 0.5 * length(params.box_hi.xyz - params.box_lo.xyz);
-    let span = box_span(p, to_light, softness * min(t_max, reach));
-    t = max(t, span.x);
-    t_max = min(t_max, span.y);
-    for (var i = 0; i < 48 && t < t_max; i++) {
-        let h = scene_distance(p + to_light * t);
-        res = min(res, h / (softness * t));
-        if (res < 0.001) {
-            break;
-        }
-        t += clamp(h, 0.02, 2.0);
-    }
+    let reach = length(origin - centre) + 0.5 * length(params.box_hi.xyz - params.box_lo.xyz);
+    let span = box_span(origin, l, params.light_pos.w * min(t_max, reach));
+    return Shadow(origin, l, max(0.05, span.x), min(t_max, span.y), 1.0);
+}
+
+fn shadow_factor(res: f32) -> f32 {
     let r = clamp(res, 0.0, 1.0);
     return r * r * (3.0 - 2.0 * r);
 }
@@ -98,19 +102,18 @@ fn floor_color(p: vec3f, footprint: f32) -> vec3f {
     return mix(vec3f(0.22), vec3f(0.42), line);
 }
 
-fn shade(p: vec3f, n: vec3f, view: vec3f, base: vec3f) -> vec3f {
-    let to_l = params.light_pos.xyz - p;
-    let dist_l = length(to_l);
-    let l = to_l / dist_l;
+fn shade(p: vec3f, n: vec3f, view: vec3f, base: vec3f, shadow: f32) -> vec3f {
+    let l = normalize(params.light_pos.xyz - p);
     let diffuse = max(dot(n, l), 0.0);
     let h = normalize(l + view);
     let specular = select(0.0, pow(max(dot(n, h), 0.0), SHININESS), diffuse > 0.0);
-    var lit = 1.0;
-    if ((params.flags & FLAG_SHADOWS) != 0u && diffuse > 0.0) {
-        lit = 0.5 + 0.5 * soft_shadow(p + n * 0.002, l, dist_l);  // shadowed points keep half their light
-    }
+    let lit = 0.5 + 0.5 * shadow;  // shadowed points keep half their light
     let lc = params.light_color.rgb;
     return base * lc * (AMBIENT + lit * diffuse) + lc * (lit * 0.5 * specular);
+}
+
+fn wants_shadow(p: vec3f, n: vec3f) -> bool {
+    return (params.flags & FLAG_SHADOWS) != 0u && dot(n, params.light_pos.xyz - p) > 0.0;
 }
 
 @compute @workgroup_size(8, 8)
@@ -134,20 +137,82 @@ fn render(@builtin(global_invocation_id) gid: vec3u) {
     let t_end = min(min(span.y, t_floor), MAX_DISTANCE);
     var hit = false;
     var on_floor = false;
-    for (var i = 0u; i < params.max_steps && t <= t_end; i++) {
-        let d = scene_distance(ro + rd * t);
-        if (d < 1e-4 * t + 1e-5) {
-            t += d;  // one more step: the hit point lands on the surface to second order
-            hit = true;
+    var phase = PHASE_MARCH;
+    var steps = 0u;
+    var p = ro;
+    var n = vec3f(0.0);
+    var h = 0.0;              // the normal's tap offset
+    var sh = Shadow(ro, rd, 0.0, 0.0, 1.0);
+    let taps = array<vec3f, 4>(vec3f(1.0, -1.0, -1.0), vec3f(-1.0, -1.0, 1.0), vec3f(-1.0, 1.0, -1.0),
+                               vec3f(1.0, 1.0, 1.0));
+    var missed = t > t_end || params.max_steps == 0u;
+    loop {
+        if (missed) {
+            // the scene is not hit: the floor, if the ray meets it, with its shadow; else the sky
+            missed = false;
+            phase = PHASE_DONE;
+            steps = 0u;
+            if (t_floor < MAX_DISTANCE) {
+                t = t_floor;
+                hit = true;
+                on_floor = true;
+                p = ro + rd * t;
+                n = vec3f(0.0, sign(ro.y - FLOOR_Y), 0.0);
+                phase = PHASE_SHADOW;
+            }
+        }
+        if (phase == PHASE_SHADOW && steps == 0u) {
+            // entering the shadow phase (steps counts its steps from here)
+            if (wants_shadow(p, n)) {
+                sh = shadow_start(p, n);
+                if (sh.t >= sh.t_max) {
+                    phase = PHASE_DONE;
+                }
+            } else {
+                phase = PHASE_DONE;
+            }
+        }
+        if (phase == PHASE_DONE) {
             break;
         }
-        t += d;
+        var q: vec3f;
+        if (phase == PHASE_MARCH) {
+            q = ro + rd * t;
+        } else if (phase < PHASE_SHADOW) {
+            q = p + taps[phase - PHASE_NORMAL] * h;
+        } else {
+            q = sh.origin + sh.dir * sh.t;
+        }
+        let d = scene_distance(q);
+        if (phase == PHASE_MARCH) {
+            steps++;
+            if (d < 1e-4 * t + 1e-5) {
+                t += d;  // one more step: the hit point lands on the surface to second order
+                hit = true;
+                p = ro + rd * t;
+                h = max(1e-4, 1e-4 * t);
+                phase = PHASE_NORMAL;
+            } else {
+                t += d;
+                missed = t > t_end || steps >= params.max_steps;
+            }
+        } else if (phase < PHASE_SHADOW) {
+            n += taps[phase - PHASE_NORMAL] * d;
+            phase++;
+            if (phase == PHASE_SHADOW) {
+                n = normalize(n);
+                steps = 0u;
+            }
+        } else {
+            sh.res = min(sh.res, d / (params.light_pos.w * sh.t));
+            sh.t += clamp(d, 0.02, 2.0);
+            steps++;
+            if (sh.res < 0.001 || sh.t >= sh.t_max || steps >= SHADOW_STEPS) {
+                phase = PHASE_DONE;
+            }
+        }
     }
-    if (!hit && t_floor < MAX_DISTANCE) {
-        t = t_floor;
-        hit = true;
-        on_floor = true;
-    }
+    let shadow = select(1.0, shadow_factor(sh.res), hit && wants_shadow(p, n));
 
     let pix = vec2i(gid.xy);
     if (!hit) {
@@ -157,22 +222,18 @@ fn render(@builtin(global_invocation_id) gid: vec3u) {
         textureStore(out_id, pix, vec4i(-1, 0, 0, 0));
         return;
     }
-    let p = ro + rd * t;
     var color: vec3f;
     var id = FLOOR_ID;
     if (on_floor) {
-        id = FLOOR_ID;
-        let n = vec3f(0.0, sign(ro.y - FLOOR_Y), 0.0);
-        color = shade(p, n, -rd, floor_color(p, t * pixel_angle));
+        color = shade(p, n, -rd, floor_color(p, t * pixel_angle), shadow);
     } else {
         let s = scene_sample(p);
         id = s.id;
-        let n = scene_normal(p, max(1e-4, 1e-4 * t));
         var base = s.color;
         if ((s.flags & 1) != 0) {
             base = mix(base, vec3f(1.0, 0.6, 0.1), 0.35);  // selected: tint towards orange
         }
-        color = shade(p, n, -rd, base);
+        color = shade(p, n, -rd, base, shadow);
     }
     textureStore(out_color, pix, vec4f(clamp(color, vec3f(0.0), vec3f(1.0)), 1.0));
     textureStore(out_depth, pix, vec4f(t, 0.0, 0.0, 0.0));

@@ -14,7 +14,7 @@ const PRIM_CAPSULE: i32 = 7;
 const PRIM_ELLIPSOID: i32 = 8;
 const CODE_PUSH: i32 = 16;   // open a group: a new empty running result
 const CODE_POP: i32 = 17;    // close it: fold it into the one below with op and k
-const STACK: i32 = 32;       // copper.gpu.program.STACK
+const STACK: i32 = 16;       // copper.gpu.program.STACK
 
 struct Inst {
     m0: vec4f,        // rows of the world-to-local affine map: local = (dot(m0.xyz, p) + m0.w, ...)
@@ -81,11 +81,31 @@ fn skip(i: u32, op: i32, k: f32, p: vec3f, d1: f32) -> bool {
     return false;
 }
 
+// A running result as the stack keeps it: four words instead of six, since on some drivers (lavapipe)
+// every invocation pays for the stack's size. Colours keep 16 bits a channel.
+struct Slot {
+    d: f32,
+    rg: u32,
+    b_flags: u32,   // blue in the low 16 bits, flags in the high
+    id: i32,
+}
+
+fn to_slot(s: Sample) -> Slot {
+    let b = pack2x16unorm(vec2f(s.color.b, 0.0)) & 0xffffu;
+    return Slot(s.d, pack2x16unorm(s.color.rg), b | (u32(s.flags) << 16u), s.id);
+}
+
+fn from_slot(s: Slot) -> Sample {
+    let rg = unpack2x16unorm(s.rg);
+    let b = unpack2x16unorm(s.b_flags & 0xffffu).x;
+    return Sample(s.d, vec3f(rg, b), s.id, i32(s.b_flags >> 16u));
+}
+
 // Distance, colour and id of the scene at world point p.
 fn scene_sample(p: vec3f) -> Sample {
-    var stack: array<Sample, STACK>;
+    var stack: array<Slot, STACK>;
     var sp: i32 = 0;
-    stack[0] = empty_sample();
+    var acc = empty_sample();   // the top of the stack, kept unpacked
     var i: u32 = 0u;
     loop {
         if (i >= scene_info.count) {
@@ -94,30 +114,30 @@ fn scene_sample(p: vec3f) -> Sample {
         let code = insts[i].code;
         let k = insts[i].color_k.w;
         if (code.x == CODE_PUSH) {
-            if (skip(i, code.y, k, p, stack[sp].d)) {
+            if (skip(i, code.y, k, p, acc.d)) {
                 i = u32(code.w >> 8u);
                 continue;
             }
+            stack[sp] = to_slot(acc);
             sp = min(sp + 1, STACK - 1);
-            stack[sp] = empty_sample();
+            acc = empty_sample();
         } else if (code.x == CODE_POP) {
-            let top = stack[sp];
             sp = max(sp - 1, 0);
-            stack[sp] = fold(stack[sp], top, code.y, k);
-        } else if (!skip(i, code.y, k, p, stack[sp].d)) {
+            acc = fold(from_slot(stack[sp]), acc, code.y, k);
+        } else if (!skip(i, code.y, k, p, acc.d)) {
             let b = Sample(inst_distance(i, code.x, p), insts[i].color_k.rgb, code.z, code.w & 255);
-            stack[sp] = fold(stack[sp], b, code.y, k);
+            acc = fold(acc, b, code.y, k);
         }
         i++;
     }
-    return stack[0];
+    return acc;
 }
 
 // The distance alone: what marching and shadows need, with a stack of floats only.
 fn scene_distance(p: vec3f) -> f32 {
     var stack: array<f32, STACK>;
     var sp: i32 = 0;
-    stack[0] = FAR;
+    var acc = FAR;   // the top of the stack, kept in a register
     var i: u32 = 0u;
     loop {
         if (i >= scene_info.count) {
@@ -126,20 +146,20 @@ fn scene_distance(p: vec3f) -> f32 {
         let code = insts[i].code;
         let k = insts[i].color_k.w;
         if (code.x == CODE_PUSH) {
-            if (skip(i, code.y, k, p, stack[sp])) {
+            if (skip(i, code.y, k, p, acc)) {
                 i = u32(code.w >> 8u);
                 continue;
             }
+            stack[sp] = acc;
             sp = min(sp + 1, STACK - 1);
-            stack[sp] = FAR;
+            acc = FAR;
         } else if (code.x == CODE_POP) {
-            let top = stack[sp];
             sp = max(sp - 1, 0);
-            stack[sp] = fold_distance(stack[sp], top, code.y, k);
-        } else if (!skip(i, code.y, k, p, stack[sp])) {
-            stack[sp] = fold_distance(stack[sp], inst_distance(i, code.x, p), code.y, k);
+            acc = fold_distance(stack[sp], acc, code.y, k);
+        } else if (!skip(i, code.y, k, p, acc)) {
+            acc = fold_distance(acc, inst_distance(i, code.x, p), code.y, k);
         }
         i++;
     }
-    return stack[0];
+    return acc;
 }
