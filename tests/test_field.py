@@ -125,3 +125,20 @@ def test_deepest_nesting_evaluates_exactly(rng):
     p = rng.uniform(-4, 4, (5000, 3))
     d, _, _ = copper.field(scene, p)
     assert np.max(np.abs(d - sdf.distance(scene, p))) < TOL
+
+
+@pytest.mark.parametrize("kind", ["sphere", "box", "roundbox", "cylinder", "cone", "torus", "capsule", "ellipsoid"])
+def test_each_primitive_against_geometry(kind, rng):
+    """The numpy twins themselves: negative inside, zero on a known surface point, exact where exact."""
+    from copper.scene import PRIMITIVES
+
+    node = PRIMITIVES[kind]()
+    inside = {"cone": (0, -0.7, 0), "torus": (node.sizes().get("major", 0), 0, 0)}.get(kind, (0, 0, 0))
+    surface = {"sphere": (1, 0, 0), "box": (1, 0.3, 0.2), "roundbox": (1, 0, 0), "cylinder": (0.5, 0.2, 0),
+               "cone": (0, -1, 0.2), "torus": (1.25, 0, 0), "capsule": (0, 1.0, 0), "ellipsoid": (0, 0.6, 0)}[kind]
+    d = sdf.distance(node, [inside, surface, (5, 5, 5)])
+    assert d[0] < -0.05
+    assert abs(d[1]) < 1e-9
+    assert d[2] > 4
+    gpu = copper.distance(node, [inside, surface, (5, 5, 5)])
+    assert np.allclose(gpu, d, atol=1e-5)

@@ -118,6 +118,31 @@ def render(shape: Scene | Node, size=(640, 480), *, camera: Camera | None = None
     return f if frame else f.color
 
 
+def mesh(shape: Scene | Node, resolution: int | None = 128, *, voxel: float | None = None, bounds=None,
+         progress=None, cancel=None):
+    """The surface of ``shape`` as a ``trimesh.Trimesh`` (world units) with vertex colours, meshed on the GPU.
+
+    ``resolution`` is voxels along the longest side of the bounds (or give ``voxel``, world units);
+    ``bounds`` (x0, y0, z0, x1, y1, z1) default to the shape's node bounds; ``progress(fraction, stage)``
+    returning False, or a set ``cancel`` event, stops it with ``copper.mesh.MeshCancelled``.
+    Sharp edges and corners stay sharp (dual contouring); the mesh is welded, closed and outward.
+    """
+    from .mesh import mesh as _mesh
+
+    if voxel is not None:
+        resolution = None
+    return _mesh(shape, resolution, voxel=voxel, bounds=bounds, progress=progress, cancel=cancel)
+
+
+def export_mesh(shape: Scene | Node, path: str | Path, resolution: int | None = 128, **kw):
+    """Mesh ``shape`` (arguments as :func:`mesh`) and write it atomically to ``path`` (.stl, .obj, .ply, .glb)."""
+    from .mesh import export
+
+    if kw.get("voxel") is not None:
+        resolution = None
+    return export(shape, path, resolution, **kw)
+
+
 def save_png(image: np.ndarray, path: str | Path) -> Path:
     """Write an RGBA image atomically as PNG."""
     import io
@@ -144,5 +169,5 @@ __all__ = [
     "Box", "Camera", "Capsule", "Cone", "Cylinder", "Ellipsoid", "Group", "Light", "Node", "Primitive",
     "RenderSettings", "RoundBox", "Scene", "SceneError", "Sphere", "Torus", "load", "save", "X", "Y", "Z",
     "sphere", "box", "rounded_box", "cylinder", "cone", "torus", "capsule", "ellipsoid", "group", "union",
-    "subtract", "intersect", "distance", "field", "render", "save_png", "demo",
+    "subtract", "intersect", "distance", "field", "render", "mesh", "export_mesh", "save_png", "demo",
 ]

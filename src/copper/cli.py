@@ -1,4 +1,5 @@
-"""The command line: ``copper render``, ``copper info``, and ``copper`` alone for the main job.
+"""The command line: ``copper render``, ``copper export``, ``copper info``, ``copper bench``, and ``copper``
+alone for the main job.
 
 Every failure the user can cause (a bad argument, a bad file, no GPU) ends in one line on stderr and
 exit code 2; nothing else leaves a traceback.
@@ -45,6 +46,35 @@ def _camera(text: str) -> tuple[float, float, float]:
     return yaw, pitch, dist
 
 
+def _int_list(text: str) -> tuple[int, ...]:
+    try:
+        values = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected whole numbers separated by commas such as 20,200, "
+                                         f"got {text!r}") from None
+    if any(v < 1 for v in values):
+        raise argparse.ArgumentTypeError(f"every number must be at least 1, got {text!r}")
+    return values
+
+
+def _name_list(choices: tuple[str, ...]):
+    def parse(text: str) -> tuple[str, ...]:
+        names = tuple(v.strip() for v in text.split(",") if v.strip())
+        bad = [v for v in names if v not in choices]
+        if bad or not names:
+            raise argparse.ArgumentTypeError(f"unknown {', '.join(bad) or repr(text)}; choose from "
+                                             f"{', '.join(choices)}")
+        return names
+    return parse
+
+
+def _on_off_list(text: str) -> tuple[bool, ...]:
+    words = [v.strip().lower() for v in text.split(",")]
+    if not words or any(w not in ("on", "off") for w in words):
+        raise argparse.ArgumentTypeError(f"expected on, off or on,off, got {text!r}")
+    return tuple(dict.fromkeys(w == "on" for w in words))
+
+
 def _load_scene(args) -> Scene:
     from . import demo, load
 
@@ -89,6 +119,105 @@ def cmd_render(args) -> int:
     return 0
 
 
+def cmd_bench(args) -> int:
+    from .bench import report
+    from .bench.runner import Config, header, run
+
+    if args.plot:
+        _ensure_png_path(args.plot)
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            raise CliError("--plot needs matplotlib (pip install matplotlib)") from None
+    if args.json and not Path(args.json).parent.exists():
+        raise CliError(f"{args.json}: folder {Path(args.json).parent} does not exist")
+    if args.frames < 1:
+        raise CliError(f"--frames must be at least 1, got {args.frames}")
+    config = Config(scenes=args.scenes, ns=args.n, modes=args.modes, floors=args.floor, shadows=args.shadows,
+                    frames=args.frames, size=args.size, seed_max_n=args.seed_max_n,
+                    timing=None if args.timing == "auto" else args.timing, edits=not args.no_edits)
+    try:
+        head = header(config)
+    except ValueError as e:
+        raise CliError(f"--timing: {e}") from None
+    info: dict = {}
+    rows: list[dict] = []
+    it = run(config, info=info)
+    first = next(it, None)  # builds the modes, so the header can name their pipeline times
+    print("\n".join(report.header_lines(head, info)))
+    print(report.table_header(), flush=True)
+    for row in ([first] if first else []):
+        rows.append(row)
+        print(report.table_row(row), flush=True)
+    for row in it:
+        rows.append(row)
+        print(report.table_row(row), flush=True)
+    if not args.no_edits and "copper" in config.modes:
+        print("move/add/del ms: copper mode, from the edit of the scene through update and render to the "
+              "finished frame")
+    print("evaluations per pixel: not measured (it needs a counting variant of the shaders)")
+    lines = report.ratios(rows)
+    if lines:
+        print("\n".join(lines))
+    if args.json:
+        print(f"wrote {report.write_json(args.json, head, rows, info).resolve()}")
+    if args.plot:
+        from .bench.plot import plot
+
+        print(f"wrote {plot(rows, args.plot, head['device']).resolve()}")
+    return 0
+
+
+def _bounds(text: str) -> tuple[float, ...]:
+    try:
+        b = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        b = ()
+    if len(b) != 6:
+        raise argparse.ArgumentTypeError(f"expected six numbers X0,Y0,Z0,X1,Y1,Z1 (world units), got {text!r}")
+    return b
+
+
+def _resolution(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number of voxels, got {text!r}") from None
+    return n
+
+
+def _positive(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not v > 0 or v == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive size in world units, got {text!r}")
+    return v
+
+
+def cmd_export(args) -> int:
+    from .mesh import MeshCancelled, TerminalBar, check_path, mesh, shape_name, write
+
+    out, _ = check_path(args.output)
+    if args.resolution is not None and args.voxel is not None:
+        raise CliError("give either --resolution or --voxel, not both")
+    scene = _load_scene(args)
+    bar = TerminalBar(sys.stderr)
+    t0 = time.perf_counter()
+    try:
+        m = mesh(scene, args.resolution if args.voxel is None else None, voxel=args.voxel, bounds=args.bounds,
+                 progress=bar)
+    except MeshCancelled as e:
+        raise CliError(str(e)) from None
+    finally:
+        bar.close()
+    write(m, out, shape_name(scene))
+    elapsed = time.perf_counter() - t0
+    print(f"wrote {out.resolve()} ({len(m.vertices)} vertices, {len(m.faces)} triangles, {elapsed:.2f} s)")
+    return 0
+
+
 def _tree_lines(node: Node, depth: int, lines: list[str]) -> None:
     op = "" if depth == 0 else f" {node.op}" + (f" k={node.k:g}" if node.k else "")
     hidden = "" if node.visible else " (hidden)"
@@ -123,7 +252,7 @@ def cmd_main(args) -> int:
     """``copper [FILE]``: the modeler where a display is present, else the demo rendered to demo.png."""
     if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
         try:
-            from .app import run_app  # noqa: F401  (the window, where it exists)
+            from .app import run_app
         except ImportError:
             pass
         else:
@@ -151,11 +280,56 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--no-floor", action="store_true", help="turn the floor off")
     r.set_defaults(func=cmd_render)
 
+    from .bench.modes import MODES
+    from .bench.runner import DEFAULT_N
+    from .bench.scenes import SCENES
+
+    b = sub.add_parser("bench", help="time Copper's renderer against brute force and the original's method")
+    b.add_argument("--scenes", type=_name_list(tuple(SCENES)), default=tuple(SCENES),
+                   help=f"scene kinds, comma separated ({','.join(SCENES)})")
+    b.add_argument("--n", type=_int_list, default=DEFAULT_N,
+                   help=f"primitive counts, comma separated ({','.join(map(str, DEFAULT_N))})")
+    b.add_argument("--modes", type=_name_list(MODES), default=MODES, help=f"renderers to time ({','.join(MODES)})")
+    b.add_argument("--floor", type=_on_off_list, default=(False, True), help="floor settings (off,on)")
+    b.add_argument("--shadows", type=_on_off_list, default=(True,), help="shadow settings (on)")
+    b.add_argument("--frames", type=int, default=50, help="frames timed per row (50)")
+    b.add_argument("--size", type=_size, default=(1920, 1080), help="WIDTHxHEIGHT in pixels (1920x1080)")
+    b.add_argument("--seed-max-n", type=int, default=1000, help="largest N for the seed modes (1000)")
+    b.add_argument("--timing", choices=("auto", "timestamp", "wall"), default="auto",
+                   help="GPU timestamp queries or wall time (auto: timestamps where the adapter has them)")
+    b.add_argument("--no-edits", action="store_true", help="skip copper's edit-latency measurement")
+    b.add_argument("--json", help="write the rows to this JSON file")
+    b.add_argument("--plot", help="write frame time against N to this PNG (needs matplotlib)")
+    b.set_defaults(func=cmd_bench)
+
+    e = sub.add_parser("export", help="export a scene's surface as a mesh (STL, OBJ, PLY, GLB)")
+    e.add_argument("scene", nargs="?", help="the scene file (.copper.json or .copper)")
+    e.add_argument("-o", "--output", required=True, help="the mesh to write: .stl, .obj, .ply or .glb")
+    e.add_argument("--demo", action="store_true", help="export the shipped demo scene")
+    e.add_argument("--resolution", type=_resolution, help="voxels along the longest side of the bounds (128)")
+    e.add_argument("--voxel", type=_positive, help="voxel size in world units (instead of --resolution)")
+    e.add_argument("--bounds", type=_bounds, help="X0,Y0,Z0,X1,Y1,Z1: the box to mesh (world units; "
+                   "default the scene's bounds); the shape is closed where the box cuts it")
+    e.set_defaults(func=cmd_export)
+
     i = sub.add_parser("info", help="print a scene's node tree")
     i.add_argument("scene", nargs="?", help="the scene file")
     i.add_argument("--demo", action="store_true", help="the shipped demo scene")
     i.set_defaults(func=cmd_info)
     return p
+
+
+def _join_negative_values(argv: list[str]) -> list[str]:
+    """``--bounds -1,-1,-1,1,1,1`` as ``--bounds=-1,...``: argparse takes a value starting with '-' for an option."""
+    out: list[str] = []
+    it = iter(argv)
+    for a in it:
+        if a == "--bounds":
+            value = next(it, None)
+            out.append(a if value is None else f"{a}={value}")
+        else:
+            out.append(a)
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -167,7 +341,7 @@ def main(argv: list[str] | None = None) -> int:
     commands = parser._subparsers._group_actions[0].choices  # type: ignore[union-attr]
     try:
         if argv and (argv[0] in commands or argv[0].startswith("-")):
-            args = parser.parse_args(argv)
+            args = parser.parse_args(_join_negative_values(argv))
             if not hasattr(args, "func"):
                 raise CliError(f"copper: no command given (one of {', '.join(commands)})")
             return args.func(args)

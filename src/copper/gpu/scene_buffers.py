@@ -6,6 +6,7 @@ import numpy as np
 import wgpu
 
 from ..scene import Node, Scene
+from ..scene.fields import revision
 from .program import INST_FLOATS, Program, encode
 
 
@@ -19,6 +20,7 @@ class SceneBuffers:
         self.insts: wgpu.GPUBuffer | None = None
         self.generation = 0  # bumped when the instruction buffer is replaced, so bind groups are rebuilt
         self.program: Program | None = None
+        self._key = None
         self._reserve(64)
 
     def _reserve(self, count: int) -> None:
@@ -31,8 +33,13 @@ class SceneBuffers:
         self.generation += 1
 
     def update(self, scene: Scene | Node | Program, selected=frozenset()) -> Program:
-        """Encode ``scene`` (unless it is a program already) and upload it."""
+        """Encode ``scene`` (unless it is a program already) and upload it; a scene that has not changed
+        since the last call (same object, same model revision, same selection) is not encoded again."""
+        key = (id(scene), revision(), frozenset(selected))
+        if self.program is not None and key == self._key:
+            return self.program
         program = scene if isinstance(scene, Program) else encode(scene, selected)
+        self._key = key if not isinstance(scene, Program) else None
         self._reserve(program.count)
         if program.count:
             self.device.queue.write_buffer(self.insts, 0, program.data)

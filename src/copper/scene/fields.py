@@ -15,6 +15,18 @@ from .errors import SceneError
 
 Checker = Callable[[Any], Any]
 
+_revision = 0
+
+
+def revision() -> int:
+    """A counter that every change of any model value increases: what caches of the scene compare."""
+    return _revision
+
+
+def touch() -> None:
+    global _revision
+    _revision += 1
+
 
 def _float(value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) and not hasattr(value, "__float__"):
@@ -136,6 +148,7 @@ class Validated:
         return type(self).__name__.lower()
 
     def __setattr__(self, name: str, value: Any) -> None:
+        touch()
         check = self.FIELDS.get(name)
         if check is not None:
             try:

@@ -270,6 +270,23 @@ PRIMITIVES: dict[str, type[Primitive]] = {
 }
 
 
+class NodeList(list):
+    """A group's children: a list whose every change counts as a change of the scene (fields.revision)."""
+
+    def _changed(name):
+        def method(self, *args, **kw):
+            f.touch()
+            return getattr(list, name)(self, *args, **kw)
+
+        method.__name__ = name
+        return method
+
+    for _name in ("append", "insert", "remove", "pop", "extend", "clear", "sort", "reverse", "__setitem__",
+                  "__delitem__", "__iadd__"):
+        locals()[_name] = _changed(_name)
+    del _name, _changed
+
+
 class Group(Node):
     """Ordered children folded left to right; the result folds into the parent with the group's op and k."""
 
@@ -279,7 +296,7 @@ class Group(Node):
     def __init__(self, children=(), **values: Any):
         super().__init__(**values)
         object.__setattr__(self, "_implicit", False)
-        self.children: list[Node] = []
+        self.children: list[Node] = NodeList()
         for c in children:
             self.add(c)
 
@@ -289,6 +306,11 @@ class Group(Node):
             raise SceneError(f"{self._label()}: children must be nodes, got {type(node).__name__}")
         self.children.insert(len(self.children) if index is None else index, node)
         return node
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name == "children":
+            value = NodeList(value)
+        super().__setattr__(name, value)
 
     def walk(self) -> Iterator[Node]:
         yield self

@@ -60,8 +60,9 @@ def ellipsoid(p, radii):
     k1 = _length(p / (r * r))
     with np.errstate(divide="ignore", invalid="ignore"):
         d = k0 * (k0 - 1.0) / k1
-    # the bound can fall below the distance to the bounding box; that distance is a bound too
-    d = np.maximum(d, _length(np.maximum(np.abs(p) - r, 0.0)))
+    # outside the bounding box the bound can fall below the distance to the box, which is a bound too
+    outside = _length(np.maximum(np.abs(p) - r, 0.0))
+    d = np.where(outside > 0, np.maximum(d, outside), d)
     return np.where(k1 > 1e-12, d, -np.min(r))
 
 

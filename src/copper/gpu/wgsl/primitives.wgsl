@@ -50,6 +50,8 @@ fn sd_ellipsoid(p: vec3f, r: vec3f) -> f32 {
     if (k1 <= 1e-12) {
         return -min(r.x, min(r.y, r.z));
     }
-    // the bound can fall below the distance to the bounding box; that distance is a bound too
-    return max(k0 * (k0 - 1.0) / k1, length(max(abs(p) - r, vec3f(0.0))));
+    // outside the bounding box the bound can fall below the distance to the box, which is a bound too
+    let d = k0 * (k0 - 1.0) / k1;
+    let outside = length(max(abs(p) - r, vec3f(0.0)));
+    return select(d, max(d, outside), outside > 0.0);
 }

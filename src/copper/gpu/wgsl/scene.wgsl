@@ -60,6 +60,18 @@ fn inst_distance(i: u32, kind: i32, p: vec3f) -> f32 {
     return primitive_distance(kind, q, insts[i].p0) * insts[i].misc.x;
 }
 
+#if SUBGROUPS
+// An instruction is skipped only where every active lane of the subgroup may skip it: the lanes then walk
+// the instructions together, read each one once for all of them, and never diverge on the index.
+fn all_lanes(b: bool) -> bool {
+    return subgroupAll(b);
+}
+#else
+fn all_lanes(b: bool) -> bool {
+    return b;
+}
+#endif
+
 // True where folding the instruction into running distance d1 provably leaves d1 as it is: outside its
 // bounding box every node's field is at least the distance to that box, so a union (smooth: within k)
 // or a subtraction that the box keeps away cannot reach the result. Inside the box nothing is known.
@@ -114,7 +126,7 @@ fn scene_sample(p: vec3f) -> Sample {
         let code = insts[i].code;
         let k = insts[i].color_k.w;
         if (code.x == CODE_PUSH) {
-            if (skip(i, code.y, k, p, acc.d)) {
+            if (all_lanes(skip(i, code.y, k, p, acc.d))) {
                 i = u32(code.w >> 8u);
                 continue;
             }
@@ -124,7 +136,7 @@ fn scene_sample(p: vec3f) -> Sample {
         } else if (code.x == CODE_POP) {
             sp = max(sp - 1, 0);
             acc = fold(from_slot(stack[sp]), acc, code.y, k);
-        } else if (!skip(i, code.y, k, p, acc.d)) {
+        } else if (!all_lanes(skip(i, code.y, k, p, acc.d))) {
             let b = Sample(inst_distance(i, code.x, p), insts[i].color_k.rgb, code.z, code.w & 255);
             acc = fold(acc, b, code.y, k);
         }
@@ -146,7 +158,7 @@ fn scene_distance(p: vec3f) -> f32 {
         let code = insts[i].code;
         let k = insts[i].color_k.w;
         if (code.x == CODE_PUSH) {
-            if (skip(i, code.y, k, p, acc)) {
+            if (all_lanes(skip(i, code.y, k, p, acc))) {
                 i = u32(code.w >> 8u);
                 continue;
             }
@@ -156,7 +168,7 @@ fn scene_distance(p: vec3f) -> f32 {
         } else if (code.x == CODE_POP) {
             sp = max(sp - 1, 0);
             acc = fold_distance(stack[sp], acc, code.y, k);
-        } else if (!skip(i, code.y, k, p, acc)) {
+        } else if (!all_lanes(skip(i, code.y, k, p, acc))) {
             acc = fold_distance(acc, inst_distance(i, code.x, p), code.y, k);
         }
         i++;

@@ -1,0 +1,71 @@
+"""Mesh export: the scene's field sampled on the GPU in chunks, dual-contoured with sharp features, written to files.
+
+    import copper
+    m = copper.mesh(copper.sphere(1) - copper.box(0.5), resolution=256)   # a trimesh.Trimesh
+    copper.mesh_export(shape, "part.glb", resolution=256)
+
+Files: ``sampler`` (chunks and the GPU), ``cell_table`` (the sheets of a cell), ``dual_contour`` (vertices
+and quads), ``mesher`` (welding, triangles, colours), ``writer`` (files), ``grid`` (bounds and memory),
+``progress`` (callbacks and cancellation).
+"""
+
+from __future__ import annotations
+
+import sys
+import types
+from pathlib import Path
+
+from ..scene import Group, Node, Scene
+from .grid import Grid, plan
+from .mesher import mesh
+from .progress import CancelEvent, MeshCancelled, ProgressCallback, TerminalBar
+from .writer import FORMATS, check_path, write
+
+
+def shape_name(shape: Scene | Node) -> str:
+    """The name a mesh file gives the shape: the single top node's, else the root group's."""
+    root = shape.root if isinstance(shape, Scene) else shape
+    if isinstance(root, Group):
+        shown = [c for c in root.children if c.visible]
+        if len(shown) == 1:
+            return shown[0].name
+    return root.name
+
+
+def export(shape: Scene | Node, path: str | Path, resolution: int | None = None, **kw):
+    """Mesh ``shape`` (arguments as :func:`mesh`) and write it to ``path`` (.stl, .obj, .ply, .glb); returns the mesh.
+
+    The path is checked before any work, and the file appears only when complete.
+    """
+    check_path(path)
+    m = mesh(shape, resolution, **kw)
+    write(m, path, shape_name(shape))
+    return m
+
+
+__all__ = [
+    "FORMATS",
+    "CancelEvent",
+    "Grid",
+    "MeshCancelled",
+    "ProgressCallback",
+    "TerminalBar",
+    "check_path",
+    "export",
+    "mesh",
+    "plan",
+    "shape_name",
+    "write",
+]
+
+
+class _CallableModule(types.ModuleType):
+    """Importing this package sets ``copper.mesh`` to it, over the function of that name; so it calls like it."""
+
+    def __call__(self, shape, resolution: int | None = 128, **kw):
+        if kw.get("voxel") is not None:
+            resolution = None
+        return mesh(shape, resolution, **kw)
+
+
+sys.modules[__name__].__class__ = _CallableModule

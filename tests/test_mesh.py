@@ -1,0 +1,310 @@
+"""Mesh export: accuracy against the numpy reference, sharp features, files, bad input, progress and cancel."""
+
+import io
+import json
+import math
+import os
+import shutil
+import subprocess
+import threading
+
+import numpy as np
+import pytest
+import trimesh
+
+import copper
+from copper import sdf
+from copper.cli import main
+from copper.mesh import MeshCancelled
+from copper.mesh.cell_table import SHEETS
+from copper.mesh.mesher import mesh as _mesh
+
+
+def _surface_points(m, per_face=12, seed=0):
+    """Dense points on every triangle (random barycentric, plus the edge midpoints)."""
+    f = m.vertices[m.faces]
+    w = np.random.default_rng(seed).dirichlet([1, 1, 1], size=(len(f), per_face))
+    pts = np.einsum("fkj,fjd->fkd", w, f).reshape(-1, 3)
+    mids = ((f + np.roll(f, 1, axis=1)) / 2).reshape(-1, 3)
+    return np.concatenate([pts, mids])
+
+
+def _mesh_stats(shape, resolution):
+    stats = {}
+    m = _mesh(shape, resolution, stats=stats)
+    return m, stats["voxel"]
+
+
+@pytest.fixture(scope="module")
+def sphere128():
+    return _mesh_stats(copper.sphere(1), 128)
+
+
+@pytest.fixture(scope="module")
+def box64():
+    shape = copper.box(0.75)
+    return (shape, *_mesh_stats(shape, 64))
+
+
+@pytest.fixture(scope="module")
+def drilled64():
+    shape = copper.box(0.75) - copper.cylinder(0.5, 2)
+    return (shape, *_mesh_stats(shape, 64))
+
+
+def test_cell_table_sheets():
+    assert SHEETS[0] == SHEETS[255] == 0
+    assert SHEETS[1] == 1  # one corner inside: one triangle
+    assert SHEETS[0b10000001] == 2  # opposite corners: two sheets, kept apart
+    assert SHEETS.max() == 4
+
+
+def test_sphere_volume_watertight_outward_on_surface(sphere128):
+    m, h = sphere128
+    assert m.is_watertight and m.is_winding_consistent
+    assert m.volume > 0  # outward normals give a positive signed volume
+    assert abs(m.volume / (4 / 3 * math.pi) - 1) < 0.005
+    assert np.abs(sdf.distance(copper.sphere(1), m.vertices)).max() < 0.01 * h
+    # normals point away from the centre
+    assert np.all(np.einsum("ij,ij->i", m.face_normals, m.triangles_center) > 0)
+    assert len(trimesh.grouping.unique_rows(m.vertices)[0]) == len(m.vertices)  # welded
+    assert m.area_faces.min() > 0
+
+
+@pytest.mark.parametrize("which", ["box64", "drilled64"])
+def test_sharp_edges_and_corners(which, request):
+    shape, m, h = request.getfixturevalue(which)
+    assert m.is_watertight and m.is_winding_consistent and m.volume > 0
+    err = np.abs(sdf.distance(shape, _surface_points(m))).max() / h
+    assert err <= 0.1, f"mesh points up to {err:.3f} voxels from the surface"
+    corners = np.array([[x, y, z] for x in (-0.75, 0.75) for y in (-0.75, 0.75) for z in (-0.75, 0.75)])
+    gap = np.linalg.norm(m.vertices[None] - corners[:, None], axis=2).min(axis=1) / h
+    assert gap.max() < 0.1
+
+
+def test_volume_of_drilled_box(drilled64):
+    _, m, _ = drilled64
+    assert m.volume == pytest.approx(1.5 ** 3 - math.pi * 0.25 * 1.5, rel=2e-3)
+
+
+def test_smooth_blend_stays_smooth():
+    shape = copper.sphere(0.6).union(copper.sphere(0.6).translated(0.8, 0, 0), k=0.3)
+    m, h = _mesh_stats(shape, 48)
+    assert m.is_watertight
+    assert np.abs(sdf.distance(shape, _surface_points(m, 4))).max() / h < 0.1
+    # no crease: neighbouring faces turn by little (a crease would show as ~90 degrees)
+    assert np.degrees(m.face_adjacency_angles.max()) < 20
+
+
+def test_colours_follow_the_scene():
+    red = copper.box(0.5, color=(1, 0, 0))
+    blue = copper.sphere(0.5, color=(0, 0, 1)).translated(1.2, 0, 0)
+    m = copper.mesh(red | blue, 48)
+    c = m.visual.vertex_colors
+    left = m.vertices[:, 0] < 0.6  # the gap between them is 0.5 to 0.7
+    assert np.all(c[left, 0] == 255) and np.all(c[left, 2] == 0)
+    assert np.all(c[~left, 2] == 255) and np.all(c[~left, 0] == 0)
+    assert m.body_count == 2
+
+
+def test_bounds_cut_and_close_the_shape():
+    m = copper.mesh(copper.sphere(1), 48, bounds=(-2, -2, -2, 2, 2, 0))
+    assert m.is_watertight and m.vertices[:, 2].max() <= 1e-6
+    assert m.volume == pytest.approx(2 / 3 * math.pi, rel=5e-3)
+
+
+def test_chunk_seams_weld():
+    # 200 voxels cross several chunks (34 voxels each); a torus at an odd place crosses their seams
+    m = copper.mesh(copper.torus(1, 0.05).translated(0.013, 0.007, 0.003), 200)
+    assert m.is_watertight and m.is_winding_consistent
+    assert len(trimesh.grouping.unique_rows(m.vertices)[0]) == len(m.vertices)
+
+
+def test_progress_and_cancel():
+    seen = []
+    copper.mesh(copper.sphere(1), 32, progress=lambda f, stage: seen.append(f))
+    assert seen[0] == 0.0 and seen[-1] == 1.0 and seen == sorted(seen)
+    with pytest.raises(MeshCancelled):
+        copper.mesh(copper.sphere(1), 32, progress=lambda f, stage: f < 0.5)
+    ev = threading.Event()
+    ev.set()
+    with pytest.raises(MeshCancelled):
+        copper.mesh(copper.sphere(1), 32, cancel=ev)
+
+
+@pytest.fixture(scope="module")
+def small_mesh():
+    part = copper.box(0.5, color=(0.2, 0.6, 0.9)) - copper.sphere(0.6, color=(0.8, 0.4, 0.2))
+    part.name = "Part"
+    return part
+
+
+@pytest.mark.parametrize("ext", ["stl", "obj", "ply", "glb"])
+def test_files_read_back(ext, small_mesh, tmp_path):
+    path = tmp_path / f"part.{ext}"
+    m = copper.export_mesh(small_mesh, path, 24)
+    back = trimesh.load(path, force="mesh", process=False)
+    if ext == "stl":  # STL stores triangles, not shared vertices: weld what it wrote
+        back.merge_vertices()
+    assert len(back.faces) == len(m.faces) and len(back.vertices) == len(m.vertices)
+    assert back.is_watertight
+    if ext in ("ply", "glb", "obj"):
+        # the box's colour outside, the cutter's on the cut (as the renderer shows it), read back exactly
+        got = np.asarray(back.visual.vertex_colors)[:, :3].astype(int)
+        order = np.lexsort(back.vertices.T)
+        want = m.visual.vertex_colors[:, :3].astype(int)[np.lexsort(m.vertices.T)]
+        assert np.abs(got[order] - want).max() <= 1
+        colours, counts = np.unique(want, axis=0, return_counts=True)
+        assert {tuple(c) for c in colours[counts > 50]} == {(51, 153, 230), (204, 102, 51)}
+    assert [p.name for p in tmp_path.iterdir()] == [path.name]  # no temporary file left
+
+
+def test_glb_names_the_mesh_and_is_valid(small_mesh, tmp_path):
+    path = tmp_path / "part.glb"
+    copper.export_mesh(small_mesh, path, 24)
+    scene = trimesh.load(path)
+    assert "Part" in scene.geometry
+    node = shutil.which("node")
+    npm = shutil.which("npm")
+    if not (node and npm):
+        pytest.skip("node/npm not installed: no glTF validator")
+    root = subprocess.run([npm, "root", "-g"], check=False, capture_output=True, text=True).stdout.strip()
+    script = ("const v=require('gltf-validator');const fs=require('fs');"
+              "v.validateBytes(new Uint8Array(fs.readFileSync(process.argv[1]))).then(r=>"
+              "console.log(JSON.stringify(r.issues)))")
+    run = subprocess.run([node, "-e", script, str(path)], check=False, capture_output=True, text=True,
+                         env={"NODE_PATH": root, "PATH": "/usr/bin:/bin"})
+    if "Cannot find module" in run.stderr:
+        pytest.skip("npm package gltf-validator not installed")
+    issues = json.loads(run.stdout)
+    assert issues["numErrors"] == 0, issues["messages"]
+
+
+# -- bad input ------------------------------------------------------------------------------------------
+def _cli(args, capsys):
+    code = main(args)
+    err = capsys.readouterr().err
+    return code, err.strip()
+
+
+def test_empty_scene(tmp_path, capsys):
+    with pytest.raises(copper.SceneError, match="empty"):
+        copper.mesh(copper.Scene())
+    path = tmp_path / "empty.copper.json"
+    copper.save(copper.Scene(), path)
+    code, err = _cli(["export", str(path), "-o", str(tmp_path / "x.stl")], capsys)
+    assert code == 2 and "empty" in err and "\n" not in err
+    assert not (tmp_path / "x.stl").exists()
+
+
+def test_no_surface_in_bounds():
+    with pytest.raises(copper.SceneError, match="no surface inside the bounds"):
+        copper.mesh(copper.sphere(1), 16, bounds=(5, 5, 5, 6, 6, 6))
+    # bounds that overlap the node box but miss the surface itself (inside the sphere's corner region)
+    with pytest.raises(copper.SceneError, match="no surface inside the bounds"):
+        copper.mesh(copper.sphere(1), 16, bounds=(0.9, 0.9, 0.9, 1.0, 1.0, 1.0))
+
+
+def test_resolution_too_large_for_memory():
+    with pytest.raises(ValueError, match="too large for memory"):
+        copper.mesh(copper.sphere(1), 16000)
+
+
+@pytest.mark.parametrize("name,needle", [("x.foo", "unknown mesh format"), ("x", "unknown mesh format"),
+                                         ("missing/x.stl", "does not exist")])
+def test_bad_paths(tmp_path, capsys, name, needle):
+    out = tmp_path / name
+    code, err = _cli(["export", "--demo", "-o", str(out), "--resolution", "16"], capsys)
+    assert code == 2 and needle in err and "\n" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_unwritable_folder(tmp_path, capsys):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    try:
+        if os.access(ro, os.W_OK):
+            pytest.skip("running as a user who can write anywhere (root)")
+        code, err = _cli(["export", "--demo", "-o", str(ro / "x.glb"), "--resolution", "16"], capsys)
+        assert code == 2 and "not writable" in err
+        assert list(ro.iterdir()) == []
+    finally:
+        ro.chmod(0o700)
+
+
+def test_write_failure_leaves_nothing(tmp_path, monkeypatch):
+    from copper.mesh import writer
+
+    def boom(*a, **k):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(writer, "encode", lambda *a, **k: b"x" * 10)
+    monkeypatch.setattr("os.replace", boom)
+    with pytest.raises(copper.SceneError, match="No space left"):
+        copper.export_mesh(copper.sphere(1), tmp_path / "s.ply", 16)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_cli_export_demo(tmp_path, capsys):
+    out = tmp_path / "demo.ply"
+    code = main(["export", "--demo", "-o", str(out), "--resolution", "48"])
+    assert code == 0
+    assert "wrote" in capsys.readouterr().out
+    m = trimesh.load(out, process=False)
+    assert len(m.faces) > 1000 and m.is_watertight
+
+
+def test_cli_argument_errors(tmp_path, capsys):
+    for args, needle in [(["--bounds", "1,2,3"], "six numbers"), (["--voxel", "0"], "positive"),
+                         (["--resolution", "64", "--voxel", "0.1"], "either --resolution or --voxel"),
+                         (["--resolution", "4"], "at least 8")]:
+        code, err = _cli(["export", "--demo", "-o", str(tmp_path / "x.stl"), *args], capsys)
+        assert code == 2 and needle in err and "\n" not in err, (args, err)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_eval_grid_matches_the_reference():
+    from copper.gpu.field import shared_evaluator
+
+    shape = copper.Scene.of((copper.box(0.6) - copper.sphere(0.7)).translated(0.1, 0, 0))
+    origin, h, dims = np.array([-1.0, -0.9, -0.8]), 0.05, (41, 37, 33)
+    ev = shared_evaluator()
+    d, rgb = ev.eval_grid(shape, origin, h, dims, color=True)
+    idx = np.stack(np.meshgrid(*[np.arange(n) for n in dims], indexing="ij"), -1)
+    ref_d, ref_rgb, _ = sdf.evaluate(shape, (origin + h * idx).reshape(-1, 3))
+    assert d.shape == dims and rgb.shape == (*dims, 3)
+    assert np.abs(d.ravel() - ref_d).max() < 1e-5
+    # colours agree except where the two operands tie to float precision (the hard operator picks either)
+    assert np.mean(np.abs(rgb.reshape(-1, 3) - ref_rgb).max(axis=1) > 1e-5) < 0.002
+    # with a band: exact near the surface, elsewhere a bound with the right sign beyond the band
+    banded = ev.eval_grid(shape, origin, h, dims, band=h).ravel()
+    near = np.abs(ref_d) <= h
+    assert np.abs(banded[near] - ref_d[near]).max() < 1e-5
+    far = ~near
+    assert np.all(np.sign(banded[far]) == np.sign(ref_d[far]))
+    assert np.all(np.abs(banded[far]) > h * 0.999) and np.all(np.abs(banded[far]) <= np.abs(ref_d[far]) + 1e-5)
+
+
+def test_terminal_bar_only_on_a_tty():
+    from copper.mesh import TerminalBar
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    quiet, loud = io.StringIO(), Tty()
+    for stream in (quiet, loud):
+        bar = TerminalBar(stream)
+        bar(0.0, "sampling")
+        bar(1.0, "done")
+        bar.close()
+    assert quiet.getvalue() == ""
+    assert "100.0%" in loud.getvalue() and loud.getvalue().endswith("\r")
+
+
+def test_cli_negative_bounds(tmp_path, capsys):
+    out = tmp_path / "cut.stl"
+    assert main(["export", "--demo", "-o", str(out), "--resolution", "24", "--bounds", "-1,-1,-1,1,1,1"]) == 0
+    m = trimesh.load(out)
+    assert m.is_watertight and np.all(np.abs(m.bounds) <= 1.01)
