@@ -1,6 +1,7 @@
 import json
 import os
 
+import numpy as np
 import pytest
 
 import copper
@@ -51,7 +52,8 @@ def test_original_format_round_trip(tmp_path):
     back = load(p)
     for a, b in zip(s.root.children, back.root.children):
         assert (a.kind, a.position, a.color, a.op, a.k, a.id) == (b.kind, b.position, b.color, b.op, b.k, b.id)
-        assert a.sizes() == pytest.approx(b.sizes())
+        flat = [np.ravel(v) for v in a.sizes().values()], [np.ravel(v) for v in b.sizes().values()]
+        assert np.allclose(np.concatenate(flat[0]), np.concatenate(flat[1]))
 
 
 def test_original_format_refuses_what_it_cannot_hold(tmp_path):
