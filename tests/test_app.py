@@ -374,3 +374,22 @@ def test_window_under_xvfb(tmp_path):
     finally:
         xvfb.terminate()
         xvfb.wait(timeout=10)
+
+
+def test_slow_frames_drop_resolution_while_dragging_and_come_back_sharp(user):
+    """Where a full frame is over budget, a drag renders at a fraction of the size and the release restores it."""
+    app = user.app
+    full = app.renderer.size
+    ids = user.ids()
+    ys, xs = np.nonzero((ids <= 0) & (np.arange(ids.shape[0])[:, None] > 150))
+    p0 = (xs[0] + 0.5, ys[0] + 0.5)
+    app._full_render_ms = 16 * app.FRAME_BUDGET_MS  # as slow as 1280x720 on software Vulkan
+    user.pointer("pointer_move", *p0)
+    user.pointer("pointer_down", *p0)
+    user.pointer("pointer_move", p0[0] + 30, p0[1] + 10)
+    assert app.renderer.size == (-(-full[0] // 4), -(-full[1] // 4))
+    # picking still reads the right texel of the small image
+    assert app.render_pixel(SIZE[0] - 0.5, SIZE[1] - 0.5) == (app.renderer.size[0] - 1, app.renderer.size[1] - 1)
+    user.pointer("pointer_up", p0[0] + 30, p0[1] + 10)
+    user.frame()
+    assert app.renderer.size == full

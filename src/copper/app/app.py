@@ -103,6 +103,11 @@ class App:
         )
         self._present_bind = None
         self._present_key = None
+        self._present_params = self.device.create_buffer(
+            size=16, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
+        self._full_render_ms = 0.0
+        self._rendered_scale = 0
+        self._last_wheel = -1.0
         self.imgui = ImguiRenderer(self.device, self.canvas, render_target_format=fmt)
         io = imgui.get_io()
         ini = config_dir() / "imgui.ini"
@@ -149,9 +154,13 @@ class App:
             imgui.render()
         draw_data = imgui.get_draw_data()
 
-        size = tuple(max(1, int(v)) for v in self.canvas.get_physical_size())
+        physical = tuple(max(1, int(v)) for v in self.canvas.get_physical_size())
+        scale = self._render_scale()
+        size = tuple(max(1, -(-v // scale)) for v in physical)
         if self.renderer.size != size:
             self.renderer.resize(size)
+            self._render_dirty = True
+        if self._rendered_scale != scale:
             self._render_dirty = True
         enc = self.device.create_command_encoder()
         rendered = self._render_dirty
@@ -162,6 +171,10 @@ class App:
                 tw = {"query_set": self._timing[0], "beginning_of_pass_write_index": 0,
                       "end_of_pass_write_index": 1}
             self.renderer.encode(enc, timestamp_writes=tw)
+            self._rendered_scale = scale
+            self.device.queue.write_buffer(self._present_params, 0,
+                                           np.array([physical[0] / size[0], physical[1] / size[1], 0, 0],
+                                                    dtype=np.float32))
             if self._timing:
                 enc.resolve_query_set(self._timing[0], 0, 2, self._timing[1], 0)
             self._render_dirty = False
@@ -180,6 +193,28 @@ class App:
         if rendered:
             self._read_gpu_time()
         self._frame_done(t0, rendered)
+        if rendered and scale == 1:
+            self._full_render_ms = self.stats["cpu_ms"]
+        if rendered and scale > 1 and not self.interacting():
+            self.request_draw(render=True)  # the interaction is over: draw it sharp
+
+    # Where a full-size frame is slow (software Vulkan, large windows), frames drawn while the user drags
+    # or zooms are rendered at 1/2 to 1/4 of the size and scaled up, so the view keeps up with the hand.
+    FRAME_BUDGET_MS = 50.0
+
+    def interacting(self) -> bool:
+        return self._drag is not None or time.perf_counter() - self._last_wheel < 0.3
+
+    def _render_scale(self) -> int:
+        if not self.interacting() or self._full_render_ms <= self.FRAME_BUDGET_MS:
+            return 1
+        return int(min(4, np.ceil(np.sqrt(self._full_render_ms / self.FRAME_BUDGET_MS))))
+
+    def render_pixel(self, x: float, y: float) -> tuple[int, int]:
+        """The renderer's pixel under logical canvas point (x, y), whatever the render scale."""
+        w, h = self.renderer.size
+        lw, lh = self.logical_size()
+        return min(max(int(x / lw * w), 0), w - 1), min(max(int(y / lh * h), 0), h - 1)
 
     def _capture(self, target) -> None:
         """Write the composited frame (viewport and panels) to ``capture_to`` as PNG."""
@@ -201,7 +236,8 @@ class App:
         if self._present_key is not tex:
             self._present_bind = self.device.create_bind_group(
                 layout=self._present.get_bind_group_layout(0),
-                entries=[{"binding": 0, "resource": tex.create_view()}])
+                entries=[{"binding": 0, "resource": tex.create_view()},
+                         {"binding": 1, "resource": {"buffer": self._present_params, "offset": 0, "size": 16}}])
             self._present_key = tex
         return self._present_bind
 
@@ -304,9 +340,7 @@ class App:
 
     def pick(self, x: float, y: float, add: bool = False) -> int:
         """Select what is under logical pixel (x, y); empty space and floor deselect. Returns the id read."""
-        r = self.canvas.get_pixel_ratio()
-        w, h = self.renderer.size
-        px, py = min(max(int(x * r), 0), w - 1), min(max(int(y * r), 0), h - 1)
+        px, py = self.render_pixel(x, y)
         nid = int(self.renderer.read_pixel("ids", px, py))
         if nid > 0:
             self.select(nid, add)
@@ -636,15 +670,14 @@ class App:
         self.request_draw()
 
     def _on_wheel(self, event) -> None:
+        self._last_wheel = time.perf_counter()
         x, y = event["x"], event["y"]
         if self.gizmo.is_using() or self.ui_at(x, y):
             return
         w, h = self.logical_size()
         depth = None
         if self.renderer.size[0]:
-            r = self.canvas.get_pixel_ratio()
-            pw, ph = self.renderer.size
-            px, py = min(max(int(x * r), 0), pw - 1), min(max(int(y * r), 0), ph - 1)
+            px, py = self.render_pixel(x, y)
             if int(self.renderer.read_pixel("ids", px, py)) >= 0:
                 depth = float(self.renderer.read_pixel("depth", px, py))
         try:
