@@ -20,91 +20,23 @@ class FieldEvaluator:
     def __init__(self, device: wgpu.GPUDevice | None = None, accelerate: bool = True):
         self.device = device or default_device()
         self.scene = SceneBuffers(self.device, cull=accelerate)
-        self.pipeline = self.device.create_compute_pipeline(
-            layout="auto", compute={"module": shaders.module(self.device, "field.wgsl"), "entry_point": "eval_points"})
+        self._pipelines: dict[str, wgpu.GPUComputePipeline] = {}
+        self.grid_params = self.device.create_buffer(size=48, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
         self.params = self.device.create_buffer(size=16, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
 
     def evaluate(self, scene: Scene | Node, points) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(distance (N,), colour (N, 3), id (N,)) at world ``points`` (N, 3), as float32 / int32."""
-        pts = np.ascontiguousarray(np.asarray(points, dtype=np.float32).reshape(-1, 3))
-        if not np.all(np.isfinite(pts)):
-            raise ValueError("points must be finite")
         self.scene.update(scene)
-        n = len(pts)
-        d = np.empty(n, np.float32)
-        rgb = np.empty((n, 3), np.float32)
-        ids = np.empty(n, np.int32)
-        for start in range(0, n, CHUNK):
-            stop = min(n, start + CHUNK)
-            s, i = self._run(pts[start:stop])
-            d[start:stop], rgb[start:stop], ids[start:stop] = s[:, 0], s[:, 1:4], i
-        return d, rgb, ids
-
-    def _run(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        dev, n = self.device, len(pts)
-        usage = wgpu.BufferUsage
-        inp = dev.create_buffer_with_data(data=pts, usage=usage.STORAGE)
-        out_s = dev.create_buffer(size=max(n, 1) * 16, usage=usage.STORAGE | usage.COPY_SRC)
-        out_i = dev.create_buffer(size=max(n, 1) * 4, usage=usage.STORAGE | usage.COPY_SRC)
-        groups = -(-n // WORKGROUP)
-        gx = min(groups, 65535)
-        gy = -(-groups // gx)
-        dev.queue.write_buffer(self.params, 0, np.array([n, gx * WORKGROUP, 0, 0], dtype=np.uint32))
-        bind = dev.create_bind_group(layout=self.pipeline.get_bind_group_layout(0), entries=[
-            *self.scene.entries(),
-            {"binding": 2, "resource": {"buffer": self.params, "offset": 0, "size": 16}},
-            {"binding": 3, "resource": {"buffer": inp, "offset": 0, "size": inp.size}},
-            {"binding": 4, "resource": {"buffer": out_s, "offset": 0, "size": out_s.size}},
-            {"binding": 5, "resource": {"buffer": out_i, "offset": 0, "size": out_i.size}},
-        ])
-        enc = dev.create_command_encoder()
-        cp = enc.begin_compute_pass()
-        cp.set_pipeline(self.pipeline)
-        cp.set_bind_group(0, bind)
-        cp.dispatch_workgroups(gx, gy, 1)
-        cp.end()
-        dev.queue.submit([enc.finish()])
-        s = np.frombuffer(dev.queue.read_buffer(out_s), dtype=np.float32).reshape(-1, 4)[:n]
-        i = np.frombuffer(dev.queue.read_buffer(out_i), dtype=np.int32)[:n]
-        return s, i
+        out = self._over_points("eval_points", points, {4: 16, 5: 4})
+        s = out[4].view(np.float32).reshape(-1, 4)
+        return s[:, 0].copy(), s[:, 1:4].copy(), out[5].view(np.int32).reshape(-1)
 
     def distances(self, scene: Scene | Node | None, points) -> np.ndarray:
-        """Distance alone (N,) float32 at world ``points`` (cheaper than :meth:`evaluate`); ``scene`` None keeps the uploaded one."""
+        """Distance alone (N,) float32 at world ``points`` (cheaper than :meth:`evaluate`); ``scene`` None
+        keeps the uploaded one."""
         if scene is not None:
             self.scene.update(scene)
-        pts = np.ascontiguousarray(np.asarray(points, dtype=np.float32).reshape(-1, 3))
-        cache = self.__dict__.setdefault("_grid_pipelines", {})
-        if "dist" not in cache:
-            cache["dist"] = self.device.create_compute_pipeline(layout="auto", compute={
-                "module": shaders.module(self.device, "field.wgsl"), "entry_point": "eval_distances"})
-        pipeline, dev, usage = cache["dist"], self.device, wgpu.BufferUsage
-        out_all = np.empty(len(pts), np.float32)
-        for start in range(0, len(pts), CHUNK):
-            chunk = pts[start:start + CHUNK]
-            m = len(chunk)
-            if m == 0:
-                break
-            inp = dev.create_buffer_with_data(data=chunk, usage=usage.STORAGE)
-            out = dev.create_buffer(size=m * 4, usage=usage.STORAGE | usage.COPY_SRC)
-            groups = -(-m // WORKGROUP)
-            gx = min(groups, 65535)
-            gy = -(-groups // gx)
-            dev.queue.write_buffer(self.params, 0, np.array([m, gx * WORKGROUP, 0, 0], dtype=np.uint32))
-            bind = dev.create_bind_group(layout=pipeline.get_bind_group_layout(0), entries=[
-                *self.scene.entries(),
-                {"binding": 2, "resource": {"buffer": self.params, "offset": 0, "size": 16}},
-                {"binding": 3, "resource": {"buffer": inp, "offset": 0, "size": inp.size}},
-                {"binding": 8, "resource": {"buffer": out, "offset": 0, "size": out.size}},
-            ])
-            enc = dev.create_command_encoder()
-            cp = enc.begin_compute_pass()
-            cp.set_pipeline(pipeline)
-            cp.set_bind_group(0, bind)
-            cp.dispatch_workgroups(gx, gy, 1)
-            cp.end()
-            dev.queue.submit([enc.finish()])
-            out_all[start:start + m] = np.frombuffer(dev.queue.read_buffer(out), dtype=np.float32)
-        return out_all
+        return self._over_points("eval_distances", points, {8: 4})[8].view(np.float32).reshape(-1)
 
     def gradients(self, scene: Scene | Node | None, points, eps: float) -> tuple[np.ndarray, np.ndarray]:
         """(distance (N,), gradient (N, 3)) at ``points``, by tetrahedral differences of step ``eps`` (world units).
@@ -114,35 +46,42 @@ class FieldEvaluator:
         """
         if scene is not None:
             self.scene.update(scene)
+        s = self._over_points("eval_gradients", points, {4: 16}, eps=eps)[4].view(np.float32).reshape(-1, 4)
+        return s[:, 0].copy(), s[:, 1:4].copy()
+
+    def _pipeline(self, entry: str):
+        if entry not in self._pipelines:
+            self._pipelines[entry] = self.device.create_compute_pipeline(layout="auto", compute={
+                "module": shaders.module(self.device, "field.wgsl"), "entry_point": entry})
+        return self._pipelines[entry]
+
+    def _over_points(self, entry: str, points, outputs: dict[int, int], eps: float = 0.0) -> dict[int, np.ndarray]:
+        """Run ``entry`` of field.wgsl over ``points`` in chunks of ``CHUNK``; ``outputs`` maps each output
+        binding to its bytes per point. Returns the bytes of every output, (N, bytes per point) uint8."""
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float32).reshape(-1, 3))
+        if not np.all(np.isfinite(pts)):
+            raise ValueError("points must be finite")
+        dev, usage, pipeline = self.device, wgpu.BufferUsage, self._pipeline(entry)
         n = len(pts)
-        d = np.empty(n, np.float32)
-        g = np.empty((n, 3), np.float32)
-        cache = self.__dict__.setdefault("_grid_pipelines", {})
-        if "grad" not in cache:
-            cache["grad"] = self.device.create_compute_pipeline(layout="auto", compute={
-                "module": shaders.module(self.device, "field.wgsl"), "entry_point": "eval_gradients"})
-            cache["grad_params"] = self.device.create_buffer(
-                size=16, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
-        pipeline, params = cache["grad"], cache["grad_params"]
-        dev, usage = self.device, wgpu.BufferUsage
+        result = {b: np.empty((n, size), np.uint8) for b, size in outputs.items()}
         for start in range(0, n, CHUNK):
             chunk = pts[start:start + CHUNK]
             m = len(chunk)
             inp = dev.create_buffer_with_data(data=chunk, usage=usage.STORAGE)
-            out = dev.create_buffer(size=m * 16, usage=usage.STORAGE | usage.COPY_SRC)
+            outs = {b: dev.create_buffer(size=m * size, usage=usage.STORAGE | usage.COPY_SRC)
+                    for b, size in outputs.items()}
             groups = -(-m // WORKGROUP)
             gx = min(groups, 65535)
             gy = -(-groups // gx)
-            head = np.zeros(4, np.uint32)
-            head[:2] = (m, gx * WORKGROUP)
+            head = np.array([m, gx * WORKGROUP, 0, 0], dtype=np.uint32)
             head.view(np.float32)[2] = eps
-            dev.queue.write_buffer(params, 0, head)
+            dev.queue.write_buffer(self.params, 0, head)
             bind = dev.create_bind_group(layout=pipeline.get_bind_group_layout(0), entries=[
                 *self.scene.entries(),
+                {"binding": 2, "resource": {"buffer": self.params, "offset": 0, "size": 16}},
                 {"binding": 3, "resource": {"buffer": inp, "offset": 0, "size": inp.size}},
-                {"binding": 4, "resource": {"buffer": out, "offset": 0, "size": out.size}},
-                {"binding": 10, "resource": {"buffer": params, "offset": 0, "size": 16}},
+                *({"binding": b, "resource": {"buffer": buf, "offset": 0, "size": buf.size}}
+                  for b, buf in outs.items()),
             ])
             enc = dev.create_command_encoder()
             cp = enc.begin_compute_pass()
@@ -151,9 +90,9 @@ class FieldEvaluator:
             cp.dispatch_workgroups(gx, gy, 1)
             cp.end()
             dev.queue.submit([enc.finish()])
-            s = np.frombuffer(dev.queue.read_buffer(out), dtype=np.float32).reshape(-1, 4)
-            d[start:start + m], g[start:start + m] = s[:, 0], s[:, 1:4]
-        return d, g
+            for b, buf in outs.items():
+                result[b][start:start + m] = np.frombuffer(dev.queue.read_buffer(buf), np.uint8).reshape(m, -1)
+        return result
 
     # -- regular grids (the mesher) -------------------------------------------------------------------
     def eval_grid(self, scene: Scene | Node, origin, voxel: float, dims, color: bool = False,
@@ -204,20 +143,10 @@ class FieldEvaluator:
             return d, None
         return d, np.concatenate(cs).reshape(len(bases), *dims, 3)
 
-    def _grid_pipeline(self, color: bool):
-        key = "eval_grid_color" if color else "eval_grid"
-        cache = self.__dict__.setdefault("_grid_pipelines", {})
-        if key not in cache:
-            cache[key] = self.device.create_compute_pipeline(
-                layout="auto", compute={"module": shaders.module(self.device, "field.wgsl"), "entry_point": key})
-            cache.setdefault("params", self.device.create_buffer(
-                size=48, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST))
-        return cache[key], cache["params"]
-
     def _run_grid(self, origin, voxel, bases, dims, color, band):
         dev = self.device
         usage = wgpu.BufferUsage
-        pipeline, params = self._grid_pipeline(color)
+        pipeline, params = self._pipeline("eval_grid_color" if color else "eval_grid"), self.grid_params
         n = len(bases) * dims[0] * dims[1] * dims[2]
         base4 = np.zeros((len(bases), 4), np.int32)
         base4[:, :3] = bases

@@ -5,7 +5,7 @@
 struct FieldParams {
     count: u32,
     row: u32,     // invocations per row of the 2D dispatch
-    _pad0: u32,
+    eps: f32,     // eval_gradients: the step of the differences (world units)
     _pad1: u32,
 }
 
@@ -109,24 +109,15 @@ fn eval_grid_color(@builtin(global_invocation_id) gid: vec3u) {
 }
 
 // The mesher's normals: the field's gradient at points (binding 3, as eval_points) by the tetrahedral
-// difference with step field_eps; out_sample gets (d at the point, unnormalised gradient).
-struct GradParams {
-    count: u32,
-    row: u32,
-    eps: f32,
-    _pad: u32,
-}
-
-@group(0) @binding(10) var<uniform> grad: GradParams;
-
+// difference with step field.eps; out_sample gets (mean distance, unnormalised gradient).
 @compute @workgroup_size(64)
 fn eval_gradients(@builtin(global_invocation_id) gid: vec3u) {
-    let i = gid.x + gid.y * grad.row;
-    if (i >= grad.count) {
+    let i = gid.x + gid.y * field.row;
+    if (i >= field.count) {
         return;
     }
     let p = vec3f(points[3u * i], points[3u * i + 1u], points[3u * i + 2u]);
-    let e = grad.eps;
+    let e = field.eps;
     let a = scene_distance(p + vec3f(e, -e, -e));
     let b = scene_distance(p + vec3f(-e, -e, e));
     let c = scene_distance(p + vec3f(-e, e, -e));
