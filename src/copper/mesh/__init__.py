@@ -2,7 +2,7 @@
 
     import copper
     m = copper.mesh(copper.sphere(1) - copper.box(0.5), resolution=256)   # a trimesh.Trimesh
-    copper.mesh_export(shape, "part.glb", resolution=256)
+    copper.export_mesh(shape, "part.glb", resolution=256)
 
 Files: ``sampler`` (chunks and the GPU), ``cell_table`` (the sheets of a cell), ``dual_contour`` (vertices
 and quads), ``mesher`` (welding, triangles, colours), ``writer`` (files), ``grid`` (bounds and memory),
