@@ -108,6 +108,11 @@ def user(driver):
     from copper import demo
 
     app = driver.app
+    if app.export_job is not None:  # left running by a failed test
+        app.cancel_export()
+        app.wait_export(30)
+        driver.frame()
+    app.export_dialog = False
     app.scene, app.path, app.selected = demo(), None, set()
     app.history.clear()
     app.saved_state, app.unsaved, app.errors, app.confirm = snapshot(app.scene), False, [], None
@@ -118,6 +123,12 @@ def user(driver):
     app.request_draw(render=True)
     driver.frame()
     return driver
+
+
+def imgui_windows():
+    from imgui_bundle import imgui
+
+    return [w for w in imgui.get_current_context().windows if w.active]
 
 
 def _biggest_node(user) -> int:
@@ -302,6 +313,60 @@ def test_panels_edit_one_undo_step(user):
     assert len(app.history.undo_stack) == 1
     app.undo()
     assert app.scene.find(node.id).position == before
+
+
+def _pump_export(user, timeout: float = 30.0) -> list[float]:
+    """Draw frames (as the window's loop would) until the running export ends; the bar's fractions seen."""
+    app, seen = user.app, []
+    deadline = time.monotonic() + timeout
+    while app.export_job is not None:
+        assert time.monotonic() < deadline, "the export did not end in time"
+        seen.append(app.export_job.fraction)
+        user.frame()
+        time.sleep(0.01)
+    user.frame()
+    return seen
+
+
+def test_export_writes_mesh_in_background(user, tmp_path):
+    import trimesh
+
+    app = user.app
+    app.ask_export()
+    user.frame()
+    assert app.export_dialog and app.export_path.endswith(".glb")
+    out = tmp_path / "demo.glb"
+    assert app.start_export(out, 32)  # what the dialog's Export button calls
+    assert app.exporting()
+    user.frame()
+    # the progress window is drawn (modal) and the scene can be edited no more meanwhile
+    assert app.export_job is None or "Exporting mesh" in [w.name for w in imgui_windows()]
+    _pump_export(user)
+    assert not app.errors, app.errors
+    assert out.is_file() and str(out) in app.status and "triangles" in app.status
+    m = trimesh.load(out, force="mesh")
+    assert len(m.faces) > 100
+    assert not app.export_dialog and not app.exporting()
+    assert not list(tmp_path.glob("*.tmp*")) and [p.name for p in tmp_path.iterdir()] == ["demo.glb"]
+
+
+def test_export_cancel_and_bad_path_leave_no_file(user, tmp_path):
+    app = user.app
+    out = tmp_path / "cancelled.stl"
+    assert app.start_export(out, 256)
+    app.cancel_export()
+    _pump_export(user)
+    assert not out.exists() and not list(tmp_path.iterdir())
+    assert app.errors and "cancelled" in app.errors[-1] and "Traceback" not in "".join(app.errors)
+    user.frame()  # the error dialog shows it; OK would clear it
+    app.errors.clear()
+    # a bad extension or folder is refused before any work
+    assert not app.start_export(tmp_path / "mesh.xyz", 32)
+    assert not app.start_export(tmp_path / "missing" / "mesh.glb", 32)
+    assert not app.start_export(tmp_path / "mesh.glb", 8)
+    assert len(app.errors) == 3 and not app.exporting() and not list(tmp_path.iterdir())
+    app.errors.clear()
+    user.frame()
 
 
 # -- pure math ----------------------------------------------------------------------------------------

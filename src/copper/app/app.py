@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import json
 import os
+import threading
 import time
+import traceback
 from pathlib import Path
 
 import numpy as np
@@ -26,12 +28,58 @@ from ..scene import PRIMITIVES, Group, Node, Scene, SceneError, load, save
 from ..sdf.bounds import all_shape_bounds, shape_bounds
 from . import orbit_camera, panels
 from .autosave import Autosave
-from .file_browser import FileBrowser
+from .file_browser import MESH_FILTERS, FileBrowser
 from .gizmo import Gizmo
 from .history import History, snapshot
 
 CLICK_SLOP = 4.0  # pixels a press may wander and still count as a click
 MAX_RECENT = 8
+EXPORT_RESOLUTION = (16, 1024)  # the resolutions File > Export offers
+
+
+class ExportJob:
+    """One mesh export in a background thread, on a copy of the scene; the app polls it every frame.
+
+    The thread meshes on the shared GPU device while the main thread keeps drawing the GUI (wgpu-native's
+    device and queue may be used from several threads); the app does not re-render the viewport meanwhile.
+    """
+
+    def __init__(self, scene: Scene, path: Path, resolution: int):
+        self.scene, self.path, self.resolution = scene, path, resolution
+        self.cancel = threading.Event()
+        self.fraction, self.stage = 0.0, "starting"
+        self.mesh = None
+        self.error: str | None = None
+        self.cancelled = False
+        self.thread = threading.Thread(target=self._run, name="copper-export", daemon=True)
+
+    def start(self) -> None:
+        self.thread.start()
+
+    def done(self) -> bool:
+        return not self.thread.is_alive()
+
+    def _progress(self, fraction: float, stage: str) -> None:  # the mesher's callback, in the thread
+        self.fraction, self.stage = fraction, stage
+
+    def _run(self) -> None:
+        from .. import mesh as meshing
+
+        try:
+            m = meshing.mesh(self.scene, self.resolution, progress=self._progress, cancel=self.cancel)
+            if self.cancel.is_set():
+                raise meshing.MeshCancelled("mesh export cancelled")
+            self.stage = "writing"
+            meshing.write(m, self.path, meshing.shape_name(self.scene))
+            self.mesh = m
+            self.fraction = 1.0
+        except meshing.MeshCancelled:
+            self.cancelled = True
+        except (SceneError, ValueError, OSError) as e:
+            self.error = str(e)
+        except Exception as e:  # a GPU or memory failure must not take the app down: show it
+            traceback.print_exc()
+            self.error = f"{type(e).__name__}: {e}"
 
 
 def config_dir() -> Path:
@@ -72,6 +120,10 @@ class App:
         self._ui_rects: list = []
         self._euler: dict[int, tuple] = {}
         self.last_frame: np.ndarray | None = None
+        self.export_dialog = False  # File > Export's window is open
+        self.export_path = ""
+        self.export_resolution = 128
+        self.export_job: ExportJob | None = None
 
         self._setup_gpu(ini_file)
         if path is not None:
@@ -157,13 +209,14 @@ class App:
         physical = tuple(max(1, int(v)) for v in self.canvas.get_physical_size())
         scale = self._render_scale()
         size = tuple(max(1, -(-v // scale)) for v in physical)
-        if self.renderer.size != size:
+        exporting = self.exporting()  # the viewport keeps its last image while an export meshes
+        if self.renderer.size != size and not exporting:
             self.renderer.resize(size)
             self._render_dirty = True
         if self._rendered_scale != scale:
             self._render_dirty = True
         enc = self.device.create_command_encoder()
-        rendered = self._render_dirty
+        rendered = self._render_dirty and not exporting
         if rendered:
             self.renderer.update(self.scene, frozenset(self.selected))
             tw = None
@@ -264,6 +317,7 @@ class App:
 
     # -- the GUI of one frame ---------------------------------------------------------------------------
     def _gui(self) -> None:
+        self._poll_export()
         self.gizmo.begin_frame()
         self._viewport_gizmo()
         panels.draw_all(self)
@@ -568,6 +622,97 @@ class App:
         self.files.open("Save scene as", self.save_file, saving=True,
                         start=self.path or Path.cwd() / "untitled.copper.json")
 
+    # -- mesh export ------------------------------------------------------------------------------------
+    def ask_export(self) -> None:
+        """File > Export...: open the export window (a path and a resolution)."""
+        if not self.export_path:
+            stem = self.path.name.split(".")[0] if self.path else "untitled"
+            folder = self.path.parent if self.path else Path.cwd()
+            self.export_path = str(folder / f"{stem}.glb")
+        self.export_dialog = True
+        self.request_draw()
+
+    def browse_export(self) -> None:
+        """The export window's Browse button: the Save As file dialog, for mesh files."""
+        def chosen(path: str) -> None:
+            from ..mesh import FORMATS
+
+            if Path(path).suffix.lower() not in FORMATS:  # a desktop dialog may leave the extension off
+                path += ".glb"
+            self.export_path = path
+            self.export_dialog = True
+            self.request_draw()
+
+        self.files.open("Export mesh as", chosen, saving=True, start=self.export_path or None, filters=MESH_FILTERS)
+
+    def exporting(self) -> bool:
+        return self.export_job is not None
+
+    def start_export(self, path: str | os.PathLike | None = None, resolution: int | None = None) -> bool:
+        """Mesh the scene at ``resolution`` and write ``path`` in the background (the Export button).
+
+        Returns whether the export started; a bad path or resolution is reported at once. The frames that
+        follow show its progress; when it ends the status line tells where the mesh went, or the error
+        dialog why not.
+        """
+        if self.export_job is not None:
+            self.report("an export is already running")
+            return False
+        path = Path(os.path.expanduser(str(self.export_path if path is None else path)))
+        resolution = self.export_resolution if resolution is None else resolution
+        lo, hi = EXPORT_RESOLUTION
+        try:
+            if not isinstance(resolution, int) or not lo <= resolution <= hi:
+                raise ValueError(f"resolution must be a whole number from {lo} to {hi}, not {resolution!r}")
+            from ..mesh import check_path
+            from ..scene.files import dumps, parse_json
+
+            check_path(path)
+            scene = parse_json(dumps(self.scene))  # the export's own copy: edits meanwhile cannot race it
+        except (SceneError, ValueError, OSError) as e:
+            self.report(f"cannot export {path}: {e}" if str(path) not in str(e) else str(e))
+            return False
+        self.export_path, self.export_resolution = str(path), resolution
+        self.export_job = ExportJob(scene, path, resolution)
+        self.export_job.start()
+        self.status = f"exporting {path.name}..."
+        self.request_draw()
+        return True
+
+    def cancel_export(self) -> None:
+        """The progress window's Cancel button: the mesher stops at its next step and writes nothing."""
+        if self.export_job is not None:
+            self.export_job.cancel.set()
+            self.export_job.stage = "cancelling"
+            self.request_draw()
+
+    def _poll_export(self) -> None:
+        """Each frame: while an export runs, ask for the next frame (so its bar moves); when it ends, report it."""
+        job = self.export_job
+        if job is None:
+            return
+        if not job.done():
+            self.request_draw()
+            return
+        self.export_job = None
+        if job.mesh is not None:
+            m = job.mesh
+            self.status = f"exported {job.path}: {len(m.vertices):,} vertices, {len(m.faces):,} triangles"
+            self.export_dialog = False
+        elif job.cancelled:
+            self.report(f"export cancelled: nothing was written to {job.path}")
+        else:
+            self.report(f"cannot export {job.path}: {job.error}" if str(job.path) not in str(job.error)
+                        else str(job.error))
+        self.request_draw(render=True)  # the viewport catches up with any change it skipped
+
+    def wait_export(self, timeout: float | None = None) -> bool:
+        """Block until the running export ends (scripts and tests); whether it has."""
+        job = self.export_job
+        if job is not None:
+            job.thread.join(timeout)
+        return job is None or job.done()
+
     def ask_open(self) -> None:
         self._unless_unsaved("Open another file?", lambda: self.files.open(
             "Open scene", self.open_file, start=self.path.parent if self.path else None))
@@ -588,6 +733,7 @@ class App:
 
     def quit(self) -> None:
         def do():
+            self.cancel_export()
             self.autosave.discard()
             self.quit_requested = True
             self.request_draw()
@@ -632,7 +778,7 @@ class App:
 
     def _on_pointer_down(self, event) -> None:
         x, y, button = event["x"], event["y"], event["button"]
-        if self.ui_at(x, y) or self.errors or self.confirm or self.offer_recovery:
+        if self.ui_at(x, y) or self.errors or self.confirm or self.offer_recovery or self.exporting():
             self._drag = None
             return
         if button == 1 and (self.gizmo.hovered() != "none" or self.gizmo.is_using()):
@@ -672,7 +818,7 @@ class App:
     def _on_wheel(self, event) -> None:
         self._last_wheel = time.perf_counter()
         x, y = event["x"], event["y"]
-        if self.gizmo.is_using() or self.ui_at(x, y):
+        if self.gizmo.is_using() or self.ui_at(x, y) or self.exporting():
             return
         w, h = self.logical_size()
         depth = None
@@ -691,6 +837,11 @@ class App:
         mods = set(event.get("modifiers", ()))
         ctrl, shift = "Control" in mods or "Meta" in mods, "Shift" in mods
         k = key.lower() if len(key) == 1 else key
+        if self.exporting():  # the progress window is modal: Escape cancels, nothing else edits meanwhile
+            if k == "Escape":
+                self.cancel_export()
+            self.request_draw()
+            return
         if ctrl:
             actions = {
                 "z": self.redo if shift else self.undo, "y": self.redo, "d": self.duplicate_selected,

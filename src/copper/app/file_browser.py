@@ -11,6 +11,7 @@ from pathlib import Path
 from imgui_bundle import imgui
 
 FILTERS = {"Copper scenes": (".copper.json", ".copper"), "All files": ("",)}
+MESH_FILTERS = {"Mesh files": (".glb", ".obj", ".ply", ".stl"), "All files": ("",)}
 
 
 def native_dialogs_available() -> bool:
@@ -27,14 +28,18 @@ class FileBrowser:
         self.title = ""
         self.folder = Path.cwd()
         self.typed = ""
+        self.filters = FILTERS  # name -> extensions; the first extension of the first names a saved file's type
         self.filter = "Copper scenes"
         self.error = ""
         self._on_done: Callable[[str], None] | None = None
         self._pfd = None
 
     def open(self, title: str, on_done: Callable[[str], None], saving: bool = False,
-             start: str | os.PathLike | None = None) -> None:
+             start: str | os.PathLike | None = None, filters: dict[str, tuple[str, ...]] | None = None) -> None:
         self.title, self._on_done, self.saving, self.error = title, on_done, saving, ""
+        self.filters = filters or FILTERS
+        if self.filter not in self.filters:
+            self.filter = next(iter(self.filters))
         if start:
             p = Path(start)
             self.folder = p.parent if p.suffix or not p.is_dir() else p
@@ -42,7 +47,9 @@ class FileBrowser:
         if self.native:
             from imgui_bundle import portable_file_dialogs as pfd
 
-            filters = ["Copper scenes", "*.copper.json *.copper", "All files", "*"]
+            filters = []
+            for name, exts in self.filters.items():
+                filters += [name, " ".join(f"*{e}" for e in exts if e) or "*"]
             self._pfd = (pfd.save_file(title, str(self.folder), filters) if saving
                          else pfd.open_file(title, str(self.folder), filters))
             return
@@ -61,7 +68,7 @@ class FileBrowser:
         except OSError as e:
             self.error = f"{self.folder}: {e.strerror or e}"
             return [], []
-        exts = FILTERS[self.filter]
+        exts = self.filters.get(self.filter, ("",))
         folders = [p for p in items if p.is_dir() and not p.name.startswith(".")]
         files = [p for p in items if p.is_file() and any(p.name.endswith(e) for e in exts)]
         return folders, files
@@ -86,7 +93,7 @@ class FileBrowser:
             imgui.same_line()
             imgui.set_next_item_width(160)
             if imgui.begin_combo("Filter", self.filter):
-                for name in FILTERS:
+                for name in self.filters:
                     if imgui.selectable(name, name == self.filter)[0]:
                         self.filter = name
                 imgui.end_combo()
@@ -118,8 +125,9 @@ class FileBrowser:
         if p.is_dir():
             self.folder, self.typed = p, ""
             return
-        if self.saving and not (p.name.endswith(".copper.json") or p.name.endswith(".copper")):
-            p = p.with_name(p.name + ".copper.json")
+        known = [e for exts in self.filters.values() for e in exts if e]
+        if self.saving and known and not any(p.name.lower().endswith(e) for e in known):
+            p = p.with_name(p.name + known[0])
         if not self.saving and not p.is_file():
             self.error = f"{p}: no such file"
             return

@@ -24,7 +24,7 @@ from ..sdf.primitives import local_bounds
 INST_FLOATS = 32  # 128 bytes, the layout of struct Inst
 PRIM_CODES = {"sphere": 1, "box": 2, "roundbox": 3, "cylinder": 4, "cone": 5, "torus": 6, "capsule": 7,
               "ellipsoid": 8}
-CODE_PUSH, CODE_POP = 16, 17
+CODE_PUSH, CODE_POP, CODE_HINT = 16, 17, 18
 OP_CODES = {"union": 0, "subtract": 1, "intersect": 2}
 FLAG_SELECTED = 1
 JUMP_SHIFT = 8
@@ -254,14 +254,17 @@ def encode(scene: Scene | Node, selected: set[int] | frozenset[int] = frozenset(
 
     def bvh(items: np.ndarray, depth: int, g: int) -> None:
         """Hard-union items (in Z order) as nested PUSH/POP unions: up to BVH_FANOUT parts of a power of
-        BVH_FANOUT items each, so that the leaves hold BVH_FANOUT primitives."""
+        BVH_FANOUT items each, so that the leaves hold BVH_FANOUT primitives. Each level starts with a HINT:
+        a point inside each part, whose distance bounds the level's result from above, so that parts far
+        from the point are skipped whatever their order (a fixed order would enter the first part always)."""
         if len(items) <= BVH_FANOUT:
-            for c in items:
-                node_instructions(int(c), depth)
-            return
-        chunk = BVH_FANOUT ** int(np.ceil(np.log(len(items)) / np.log(BVH_FANOUT)) - 1)
-        for start in range(0, len(items), chunk):
-            part = items[start:start + chunk]
+            parts = [items[j:j + 1] for j in range(len(items))]
+        else:
+            chunk = BVH_FANOUT ** int(np.ceil(np.log(len(items)) / np.log(BVH_FANOUT)) - 1)
+            parts = [items[start:start + chunk] for start in range(0, len(items), chunk)]
+        hints[len(records)] = np.array([_inside_point(part) for part in parts])
+        records.append((CODE_HINT, g, union, 0.0, g))
+        for part in parts:
             if len(part) == 1:
                 node_instructions(int(part[0]), depth)
                 continue
@@ -273,11 +276,34 @@ def encode(scene: Scene | Node, selected: set[int] | frozenset[int] = frozenset(
             records.append((CODE_POP, g, union, 0.0, box))
             jumps.append((push, len(records)))
 
+    def _inside_point(part: np.ndarray) -> np.ndarray:
+        """A world point inside one primitive of ``part`` (the middle one in Z order), or nowhere."""
+        for c in (int(part[len(part) // 2]), *map(int, part)):
+            if c in inside:
+                return inside[c]
+        return np.full(3, NOWHERE)
+
+    inside = _inside_points(tree)
+    hints: dict[int, np.ndarray] = {}
     if isinstance(root, Group):
         group_body(tree.children[0], 0, 0)
     else:
         node_instructions(0, 0)
-    return _pack(tree, records, extra_boxes, jumps, selected)
+    return _pack(tree, records, extra_boxes, jumps, selected, hints)
+
+
+def _inside_points(tree: _Tree) -> dict[int, np.ndarray]:
+    """A world point inside each primitive: its centre, the middle of a cone's axis, a point on a torus's ring."""
+    out = {}
+    for i, nd in enumerate(tree.nodes):
+        if isinstance(nd, Primitive):
+            local = np.zeros(3)
+            if nd.kind == "cone":
+                local[1] = -nd.height / 2
+            elif nd.kind == "torus":
+                local[0] = nd.major
+            out[i] = tree.a[i] @ local + tree.t[i]
+    return out
 
 
 def _depth_below(tree: _Tree) -> list[int]:
@@ -288,7 +314,7 @@ def _depth_below(tree: _Tree) -> list[int]:
     return below
 
 
-def _pack(tree: _Tree, records, extra_boxes, jumps, selected) -> Program:
+def _pack(tree: _Tree, records, extra_boxes, jumps, selected, hints) -> Program:
     n = len(records)
     data = np.zeros((n, INST_FLOATS), dtype=np.float32)
     ints = data.view(np.int32)
@@ -320,5 +346,12 @@ def _pack(tree: _Tree, records, extra_boxes, jumps, selected) -> Program:
         data[prim, 12:16] = np.array([_params(nd) for nd in prim_nodes]).reshape(-1, 4)
         data[prim, 20:23] = np.array([nd.color for nd in prim_nodes]).reshape(-1, 3)
         data[prim, 24] = tree.s[pi]
+        # a HINT's up to BVH_FANOUT points: xyz of its first seven vec4s, the eighth in their w
+        for row, pts in hints.items():
+            slots = np.full((BVH_FANOUT, 3), NOWHERE)
+            slots[:len(pts)] = pts
+            data[row, 0:28] = 0.0
+            data[row, [0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, 16, 17, 18, 20, 21, 22, 24, 25, 26]] = slots[:7].ravel()
+            data[row, [3, 7, 11]] = slots[7]
     bounds = None if tree.is_empty[0] else (tree.lo[0].copy(), tree.hi[0].copy())
     return Program(data, nodes, bounds)

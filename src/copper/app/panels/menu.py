@@ -22,6 +22,8 @@ def draw(app) -> None:
             app.save_file()
         if imgui.menu_item("Save As...", "Ctrl+Shift+S", False)[0]:
             app.save_as()
+        if imgui.menu_item("Export...", "", False, not app.exporting())[0]:
+            app.ask_export()
         if imgui.begin_menu("Recent", bool(app.recent)):
             for p in app.recent:
                 if imgui.menu_item(Path(p).name + f"##{p}", "", False)[0]:

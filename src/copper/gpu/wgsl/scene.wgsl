@@ -14,6 +14,7 @@ const PRIM_CAPSULE: i32 = 7;
 const PRIM_ELLIPSOID: i32 = 8;
 const CODE_PUSH: i32 = 16;   // open a group: a new empty running result
 const CODE_POP: i32 = 17;    // close it: fold it into the one below with op and k
+const CODE_HINT: i32 = 18;   // points inside the parts of a hard-union level: see hint_bound()
 const STACK: i32 = 16;       // copper.gpu.program.STACK
 
 struct Inst {
@@ -75,7 +76,10 @@ fn all_lanes(b: bool) -> bool {
 // True where folding the instruction into running distance d1 provably leaves d1 as it is: outside its
 // bounding box every node's field is at least the distance to that box, so a union (smooth: within k)
 // or a subtraction that the box keeps away cannot reach the result. Inside the box nothing is known.
-fn skip(i: u32, op: i32, k: f32, p: vec3f, d1: f32) -> bool {
+//
+// In a run of hard unions, `bound` is an upper bound of the level's result (from its HINT): a part whose
+// box is farther than it cannot hold the level's minimum, whichever part comes first in the list.
+fn skip(i: u32, op: i32, k: f32, p: vec3f, d1: f32, bound: f32) -> bool {
     if (scene_info.cull == 0u) {
         return false;
     }
@@ -85,12 +89,33 @@ fn skip(i: u32, op: i32, k: f32, p: vec3f, d1: f32) -> bool {
         return false;
     }
     if (op == OP_UNION) {
-        return dbox >= d1 + k;
+        return dbox >= select(d1, min(d1, bound), k <= 0.0) + k;
     }
     if (op == OP_SUBTRACT) {
         return dbox >= k - d1;
     }
     return false;
+}
+
+// The distance to the nearest of a HINT's points: each lies inside a part of the level (a primitive's
+// inside), so the level's result is at most this. Unused points lie far away.
+fn hint_bound(i: u32, p: vec3f) -> f32 {
+    let m0 = insts[i].m0;
+    let m1 = insts[i].m1;
+    let m2 = insts[i].m2;
+    var d = length(p - vec3f(m0.w, m1.w, m2.w));
+    d = min(d, length(p - m0.xyz));
+    d = min(d, length(p - m1.xyz));
+    d = min(d, length(p - m2.xyz));
+    d = min(d, length(p - insts[i].p0.xyz));
+    d = min(d, length(p - insts[i].box_c.xyz));
+    d = min(d, length(p - insts[i].color_k.xyz));
+    return min(d, length(p - insts[i].misc.xyz));
+}
+
+// Whether the bound of a hard-union level survives an instruction: only hard unions keep it.
+fn keeps_bound(code: vec4i, k: f32) -> bool {
+    return code.y == OP_UNION && k <= 0.0 && code.x != CODE_POP;
 }
 
 // A running result as the stack keeps it: four words instead of six, since on some drivers (lavapipe)
@@ -118,6 +143,7 @@ fn scene_sample(p: vec3f) -> Sample {
     var stack: array<Slot, STACK>;
     var sp: i32 = 0;
     var acc = empty_sample();   // the top of the stack, kept unpacked
+    var bound = FAR;
     var i: u32 = 0u;
     loop {
         if (i >= scene_info.count) {
@@ -125,20 +151,32 @@ fn scene_sample(p: vec3f) -> Sample {
         }
         let code = insts[i].code;
         let k = insts[i].color_k.w;
-        if (code.x == CODE_PUSH) {
-            if (all_lanes(skip(i, code.y, k, p, acc.d))) {
+        if (code.x == CODE_HINT) {
+            bound = hint_bound(i, p);
+        } else if (code.x == CODE_PUSH) {
+            if (all_lanes(skip(i, code.y, k, p, acc.d, bound))) {
                 i = u32(code.w >> 8u);
+                if (!keeps_bound(code, k)) {
+                    bound = FAR;
+                }
                 continue;
             }
             stack[sp] = to_slot(acc);
             sp = min(sp + 1, STACK - 1);
             acc = empty_sample();
+            bound = FAR;
         } else if (code.x == CODE_POP) {
             sp = max(sp - 1, 0);
             acc = fold(from_slot(stack[sp]), acc, code.y, k);
-        } else if (!all_lanes(skip(i, code.y, k, p, acc.d))) {
-            let b = Sample(inst_distance(i, code.x, p), insts[i].color_k.rgb, code.z, code.w & 255);
-            acc = fold(acc, b, code.y, k);
+            bound = FAR;
+        } else {
+            if (!all_lanes(skip(i, code.y, k, p, acc.d, bound))) {
+                let b = Sample(inst_distance(i, code.x, p), insts[i].color_k.rgb, code.z, code.w & 255);
+                acc = fold(acc, b, code.y, k);
+            }
+            if (!keeps_bound(code, k)) {
+                bound = FAR;
+            }
         }
         i++;
     }
@@ -150,6 +188,7 @@ fn scene_distance(p: vec3f) -> f32 {
     var stack: array<f32, STACK>;
     var sp: i32 = 0;
     var acc = FAR;   // the top of the stack, kept in a register
+    var bound = FAR;
     var i: u32 = 0u;
     loop {
         if (i >= scene_info.count) {
@@ -157,19 +196,31 @@ fn scene_distance(p: vec3f) -> f32 {
         }
         let code = insts[i].code;
         let k = insts[i].color_k.w;
-        if (code.x == CODE_PUSH) {
-            if (all_lanes(skip(i, code.y, k, p, acc))) {
+        if (code.x == CODE_HINT) {
+            bound = hint_bound(i, p);
+        } else if (code.x == CODE_PUSH) {
+            if (all_lanes(skip(i, code.y, k, p, acc, bound))) {
                 i = u32(code.w >> 8u);
+                if (!keeps_bound(code, k)) {
+                    bound = FAR;
+                }
                 continue;
             }
             stack[sp] = acc;
             sp = min(sp + 1, STACK - 1);
             acc = FAR;
+            bound = FAR;
         } else if (code.x == CODE_POP) {
             sp = max(sp - 1, 0);
             acc = fold_distance(stack[sp], acc, code.y, k);
-        } else if (!all_lanes(skip(i, code.y, k, p, acc))) {
-            acc = fold_distance(acc, inst_distance(i, code.x, p), code.y, k);
+            bound = FAR;
+        } else {
+            if (!all_lanes(skip(i, code.y, k, p, acc, bound))) {
+                acc = fold_distance(acc, inst_distance(i, code.x, p), code.y, k);
+            }
+            if (!keeps_bound(code, k)) {
+                bound = FAR;
+            }
         }
         i++;
     }
