@@ -35,15 +35,8 @@ def device() -> wgpu.GPUDevice:
     for name in ("max-storage-buffer-binding-size", "max-buffer-size"):
         if name in a.limits:
             limits[name] = a.limits[name]
-    features = [f for f in ("timestamp-query", "subgroup") if f in a.features]
-    if os.environ.get("COPPER_SUBGROUPS", "1") == "0":
-        features = [f for f in features if f != "subgroup"]
+    features = [f for f in ("timestamp-query",) if f in a.features]
     return a.request_device_sync(required_limits=limits, required_features=features)
-
-
-def shader_flags(dev: wgpu.GPUDevice) -> frozenset[str]:
-    """What the shaders may use on ``dev``: SUBGROUPS where the device has subgroup operations."""
-    return frozenset({"SUBGROUPS"} if "subgroup" in dev.features else ())
 
 
 def describe() -> str:

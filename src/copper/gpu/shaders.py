@@ -1,5 +1,4 @@
-"""Loads the WGSL sources in ``wgsl/``: ``#include "name.wgsl"`` lines (each file once) and
-``#if FLAG`` / ``#else`` / ``#endif`` blocks, where the flags say what the device can do."""
+"""Loads the WGSL sources in ``wgsl/``, resolving ``#include "name.wgsl"`` lines (each file once)."""
 
 from __future__ import annotations
 
@@ -15,23 +14,8 @@ def _read(name: str) -> str:
     return resources.files(__package__).joinpath("wgsl", name).read_text(encoding="utf-8")
 
 
-def _conditionals(text: str, flags: frozenset[str]) -> str:
-    out, keep = [], [True]
-    for line in text.splitlines():
-        word = line.strip().split()
-        if word and word[0] == "#if":
-            keep.append(keep[-1] and word[1] in flags)
-        elif word and word[0] == "#else":
-            keep[-1] = not keep[-1] and keep[-2]
-        elif word and word[0] == "#endif":
-            keep.pop()
-        elif keep[-1]:
-            out.append(line)
-    return "\n".join(out) + "\n"
-
-
-def source(name: str, flags: frozenset[str] = frozenset()) -> str:
-    """The full text of shader ``name`` with its includes expanded and its conditionals resolved."""
+def source(name: str) -> str:
+    """The full text of shader ``name`` with its includes expanded."""
     seen: set[str] = set()
 
     def expand(n: str) -> str:
@@ -40,15 +24,9 @@ def source(name: str, flags: frozenset[str] = frozenset()) -> str:
         seen.add(n)
         return _INCLUDE.sub(lambda m: expand(m.group(1)), _read(n))
 
-    return _conditionals(expand(name), flags)
+    return expand(name)
 
 
 @functools.cache
-def _module(device, name: str, flags: frozenset[str]):
-    return device.create_shader_module(label=name, code=source(name, flags))
-
-
 def module(device, name: str):
-    from .device import shader_flags
-
-    return _module(device, name, shader_flags(device))
+    return device.create_shader_module(label=name, code=source(name))

@@ -61,17 +61,6 @@ fn inst_distance(i: u32, kind: i32, p: vec3f) -> f32 {
     return primitive_distance(kind, q, insts[i].p0) * insts[i].misc.x;
 }
 
-#if SUBGROUPS
-// An instruction is skipped only where every active lane of the subgroup may skip it: the lanes then walk
-// the instructions together, read each one once for all of them, and never diverge on the index.
-fn all_lanes(b: bool) -> bool {
-    return subgroupAll(b);
-}
-#else
-fn all_lanes(b: bool) -> bool {
-    return b;
-}
-#endif
 
 // True where folding the instruction into running distance d1 provably leaves d1 as it is: outside its
 // bounding box every node's field is at least the distance to that box, so a union (smooth: within k)
@@ -154,7 +143,7 @@ fn scene_sample(p: vec3f) -> Sample {
         if (code.x == CODE_HINT) {
             bound = hint_bound(i, p);
         } else if (code.x == CODE_PUSH) {
-            if (all_lanes(skip(i, code.y, k, p, acc.d, bound))) {
+            if (skip(i, code.y, k, p, acc.d, bound)) {
                 i = u32(code.w >> 8u);
                 if (!keeps_bound(code, k)) {
                     bound = FAR;
@@ -170,7 +159,7 @@ fn scene_sample(p: vec3f) -> Sample {
             acc = fold(from_slot(stack[sp]), acc, code.y, k);
             bound = FAR;
         } else {
-            if (!all_lanes(skip(i, code.y, k, p, acc.d, bound))) {
+            if (!skip(i, code.y, k, p, acc.d, bound)) {
                 let b = Sample(inst_distance(i, code.x, p), insts[i].color_k.rgb, code.z, code.w & 255);
                 acc = fold(acc, b, code.y, k);
             }
@@ -199,7 +188,7 @@ fn scene_distance(p: vec3f) -> f32 {
         if (code.x == CODE_HINT) {
             bound = hint_bound(i, p);
         } else if (code.x == CODE_PUSH) {
-            if (all_lanes(skip(i, code.y, k, p, acc, bound))) {
+            if (skip(i, code.y, k, p, acc, bound)) {
                 i = u32(code.w >> 8u);
                 if (!keeps_bound(code, k)) {
                     bound = FAR;
@@ -215,7 +204,7 @@ fn scene_distance(p: vec3f) -> f32 {
             acc = fold_distance(stack[sp], acc, code.y, k);
             bound = FAR;
         } else {
-            if (!all_lanes(skip(i, code.y, k, p, acc, bound))) {
+            if (!skip(i, code.y, k, p, acc, bound)) {
                 acc = fold_distance(acc, inst_distance(i, code.x, p), code.y, k);
             }
             if (!keeps_bound(code, k)) {
