@@ -253,10 +253,13 @@ def cmd_main(args) -> int:
     if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
         try:
             from .app import run_app
-        except ImportError:
-            pass
+        except ImportError as e:
+            print(f"copper: the window cannot start ({e}); rendering the demo to demo.png instead", file=sys.stderr)
         else:
             return run_app(args.scene)
+    else:
+        print("copper: no display (DISPLAY is not set), so no window; rendering the demo to demo.png instead "
+              "(copper render SCENE -o out.png renders any scene)", file=sys.stderr)
     args.output = "demo.png"
     args.size = (1280, 720)
     args.camera = None
