@@ -142,3 +142,19 @@ def test_each_primitive_against_geometry(kind, rng):
     assert d[2] > 4
     gpu = copper.distance(node, [inside, surface, (5, 5, 5)])
     assert np.allclose(gpu, d, atol=1e-5)
+
+
+def test_encoder_boxes_are_the_reference_bounds(rng):
+    """The encoder's own (fast) boxes equal copper.sdf.bounds', node by node, on random scenes."""
+    from copper.gpu.program import _Tree
+
+    for _ in range(10):
+        scene = random_scene(rng, n=8, depth=2)
+        tree = _Tree(scene.root)
+        ref = all_shape_bounds(scene)
+        for i, node in enumerate(tree.nodes):
+            box = ref[node.id]
+            if box is None:
+                assert tree.is_empty[i]
+            else:
+                assert np.allclose(tree.lo[i], box[0]) and np.allclose(tree.hi[i], box[1])

@@ -19,7 +19,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..scene import Group, Node, Primitive, Scene
-from ..sdf.primitives import local_bounds
 
 INST_FLOATS = 32  # 128 bytes, the layout of struct Inst
 PRIM_CODES = {"sphere": 1, "box": 2, "roundbox": 3, "cylinder": 4, "cone": 5, "torus": 6, "capsule": 7,
@@ -78,17 +77,35 @@ def _quat_matrices(q: np.ndarray) -> np.ndarray:
     ], -2)
 
 
+def _local_box(p: Primitive) -> tuple[float, float, float, float]:
+    """Centre y and half extents of a primitive's box in its own frame: copper.sdf.primitives.local_bounds
+    in plain floats (the tests hold the two together)."""
+    k = p.kind
+    if k == "sphere":
+        r = p.radius
+        return 0.0, r, r, r
+    if k in ("box", "roundbox"):
+        return (0.0, *p.size)
+    if k == "ellipsoid":
+        return (0.0, *p.radii)
+    if k == "cylinder":
+        return 0.0, p.radius, p.height, p.radius
+    if k == "capsule":
+        return 0.0, p.radius, p.height + p.radius, p.radius
+    if k == "torus":
+        o = p.major + p.minor
+        return 0.0, o, p.minor, o
+    if k == "cone":
+        return -p.height / 2, p.radius, p.height / 2, p.radius
+    raise KeyError(k)
+
+
 def _local_boxes(prims: list[Primitive]) -> tuple[np.ndarray, np.ndarray]:
     """Centres and half extents (n, 3) of the primitives' boxes in their own frames."""
-    centre, half = np.zeros((len(prims), 3)), np.zeros((len(prims), 3))
-    spheres = [j for j, p in enumerate(prims) if p.kind == "sphere"]
-    if spheres:  # the common case at scale, without a call a node
-        half[spheres] = np.array([prims[j].radius for j in spheres])[:, None]
-    for j, p in enumerate(prims):
-        if p.kind != "sphere":
-            lo, hi = local_bounds(p.kind, p.sizes())
-            centre[j], half[j] = (lo + hi) / 2, (hi - lo) / 2
-    return centre, half
+    rows = np.array([_local_box(p) for p in prims], dtype=np.float64).reshape(-1, 4)
+    centre = np.zeros((len(prims), 3))
+    centre[:, 1] = rows[:, 0]
+    return centre, rows[:, 1:]
 
 
 class _Tree:
@@ -148,44 +165,33 @@ class _Tree:
             c = np.einsum("nij,nj->ni", a, centre) + self.t[prims]
             e = np.einsum("nij,nj->ni", np.abs(a), half)
             self.lo[prims], self.hi[prims] = c - e, c + e
-        # groups, deepest first, folding their children's boxes as the fold folds their fields
+        # groups, deepest first, folding their children's boxes as the fold folds their fields (the rules of
+        # copper.sdf.bounds); plain floats, since most groups are small and numpy's overhead would dominate
+        lo, hi = self.lo.tolist(), self.hi.tolist()
         for g in sorted(self.children, key=lambda i: -self.depth[i]):
-            self.lo[g], self.hi[g] = self._fold_boxes(self.children[g])
+            lo[g], hi[g] = self._fold_boxes(self.children[g], lo, hi)
+        self.lo, self.hi = np.array(lo).reshape(n, 3), np.array(hi).reshape(n, 3)
         self.is_empty = ~np.all(self.lo <= self.hi, axis=1)
 
-    def _fold_boxes(self, kids: list[int]) -> tuple[np.ndarray, np.ndarray]:
-        lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
-        j = 0
-        while j < len(kids):
-            op = self.nodes[kids[j]].op
-            if op != "union":
-                c = kids[j]
-                if op == "intersect" and not np.all(self.lo[c] <= self.hi[c]):
-                    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
-                j += 1
-                continue
-            end = j
-            while end < len(kids) and self.nodes[kids[end]].op == "union":
-                end += 1
-            run = np.array(kids[j:end])
-            j = end
-            # each union grows the box by its k after taking the child in: a child's box grows by the k
-            # of itself and of every union after it (the first one into an empty box grows by none)
-            k = np.array([self.nodes[c].k for c in run]) * self.parent_s[run]
-            suffix = np.cumsum(k[::-1])[::-1]
-            had = np.all(lo <= hi)
-            if not had:
-                suffix = suffix - k[0] * (np.arange(len(run)) == 0)
-            full = ~np.any(self.lo[run] > self.hi[run], axis=1)
-            if not full.any():
-                continue
-            clo = (self.lo[run] - suffix[:, None])[full].min(axis=0)
-            chi = (self.hi[run] + suffix[:, None])[full].max(axis=0)
-            if had:
-                lo, hi = np.minimum(lo - suffix[0], clo), np.maximum(hi + suffix[0], chi)
-            else:
-                lo, hi = clo, chi
-        return lo, hi
+    def _fold_boxes(self, kids: list[int], lo: list, hi: list) -> tuple[list, list]:
+        alo, ahi = None, None  # None: the empty box
+        for c in kids:
+            node = self.nodes[c]
+            clo, chi = lo[c], hi[c]
+            full = clo[0] <= chi[0] and clo[1] <= chi[1] and clo[2] <= chi[2]
+            if node.op == "union":
+                if alo is None:
+                    if full:
+                        alo, ahi = list(clo), list(chi)
+                elif full:
+                    k = node.k * self.parent_s[c]
+                    alo = [min(a, b) - k for a, b in zip(alo, clo)]
+                    ahi = [max(a, b) + k for a, b in zip(ahi, chi)]
+            elif node.op == "intersect" and not full:
+                alo, ahi = None, None
+        if alo is None:
+            return [np.inf] * 3, [-np.inf] * 3
+        return alo, ahi
 
     def empty(self, i: int) -> bool:
         return bool(self.is_empty[i])
@@ -278,10 +284,11 @@ def encode(scene: Scene | Node, selected: set[int] | frozenset[int] = frozenset(
 
     def _inside_point(part: np.ndarray) -> np.ndarray:
         """A world point inside one primitive of ``part`` (the middle one in Z order), or nowhere."""
-        for c in (int(part[len(part) // 2]), *map(int, part)):
-            if c in inside:
-                return inside[c]
-        return np.full(3, NOWHERE)
+        p = inside[part[len(part) // 2]]
+        if not np.isnan(p[0]):
+            return p
+        ok = np.nonzero(~np.isnan(inside[part, 0]))[0]
+        return inside[part[ok[0]]] if len(ok) else np.full(3, NOWHERE)
 
     inside = _inside_points(tree)
     hints: dict[int, np.ndarray] = {}
@@ -292,17 +299,20 @@ def encode(scene: Scene | Node, selected: set[int] | frozenset[int] = frozenset(
     return _pack(tree, records, extra_boxes, jumps, selected, hints)
 
 
-def _inside_points(tree: _Tree) -> dict[int, np.ndarray]:
-    """A world point inside each primitive: its centre, the middle of a cone's axis, a point on a torus's ring."""
-    out = {}
+def _inside_points(tree: _Tree) -> np.ndarray:
+    """(n, 3) world points inside each primitive (its centre, the middle of a cone's axis, a point on a
+    torus's ring); NaN for groups."""
+    local = np.zeros((len(tree.nodes), 3))
+    is_prim = np.zeros(len(tree.nodes), bool)
     for i, nd in enumerate(tree.nodes):
         if isinstance(nd, Primitive):
-            local = np.zeros(3)
+            is_prim[i] = True
             if nd.kind == "cone":
-                local[1] = -nd.height / 2
+                local[i, 1] = -nd.height / 2
             elif nd.kind == "torus":
-                local[0] = nd.major
-            out[i] = tree.a[i] @ local + tree.t[i]
+                local[i, 0] = nd.major
+    out = np.einsum("nij,nj->ni", tree.a, local) + tree.t
+    out[~is_prim] = np.nan
     return out
 
 
