@@ -13,7 +13,7 @@ import wgpu
 
 from ..gpu import shaders
 from ..gpu.device import device as default_device
-from ..gpu.renderer import check_size
+from ..gpu.renderer import check_size, create_targets
 from ..scene import Camera, Scene
 from .seed_code import sdf_source
 from .timing import sync
@@ -47,9 +47,7 @@ class SeedRenderer:
             return
         usage = wgpu.TextureUsage.COPY_SRC | (
             wgpu.TextureUsage.STORAGE_BINDING if self.compute else wgpu.TextureUsage.RENDER_ATTACHMENT)
-        self.targets = {name: self.device.create_texture(size=(size[0], size[1], 1), format=fmt, usage=usage)
-                        for name, fmt in (("color", wgpu.TextureFormat.rgba8unorm),
-                                          ("ids", wgpu.TextureFormat.r32sint))}
+        self.targets = create_targets(self.device, size, ("color", "ids"), usage)
         self.size = size
         self._bind = None
 

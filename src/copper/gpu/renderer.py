@@ -29,6 +29,16 @@ class Frame:
     ids: np.ndarray
 
 
+TARGET_FORMATS = {"color": wgpu.TextureFormat.rgba8unorm, "depth": wgpu.TextureFormat.r32float,
+                  "ids": wgpu.TextureFormat.r32sint}
+
+
+def create_targets(device: wgpu.GPUDevice, size: tuple[int, int], names, usage) -> dict[str, wgpu.GPUTexture]:
+    """The render targets ``names`` (of TARGET_FORMATS) of ``size`` pixels."""
+    return {name: device.create_texture(size=(size[0], size[1], 1), format=TARGET_FORMATS[name], usage=usage,
+                                        label=name) for name in names}
+
+
 def check_size(size) -> tuple[int, int]:
     try:
         w, h = (int(v) for v in size)
@@ -59,11 +69,7 @@ class Renderer:
         if size == self.size:
             return
         usage = wgpu.TextureUsage.STORAGE_BINDING | wgpu.TextureUsage.COPY_SRC | wgpu.TextureUsage.TEXTURE_BINDING
-        self.targets = {
-            name: self.device.create_texture(size=(size[0], size[1], 1), format=fmt, usage=usage, label=name)
-            for name, fmt in (("color", wgpu.TextureFormat.rgba8unorm), ("depth", wgpu.TextureFormat.r32float),
-                              ("ids", wgpu.TextureFormat.r32sint))
-        }
+        self.targets = create_targets(self.device, size, TARGET_FORMATS, usage)
         self.size = size
         self._bind = None
 
