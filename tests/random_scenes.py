@@ -1,6 +1,5 @@
 """Random scenes for property tests: every primitive type, every operator, nested groups, transforms."""
 
-import numpy as np
 
 from copper.scene import PRIMITIVES, OPS, Group, Scene, transform
 

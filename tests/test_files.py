@@ -7,7 +7,7 @@ import pytest
 import copper
 from copper.examples import load_example, names
 from copper.scene import Box, Cone, Cylinder, Scene, SceneError, Sphere, Torus, load, save
-from copper.scene.files import MAX_FILE_BYTES, dumps, format_original, parse_json, parse_original
+from copper.scene.files import MAX_FILE_BYTES, dumps, parse_original
 
 
 def _scene():

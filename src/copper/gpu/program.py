@@ -193,9 +193,6 @@ class _Tree:
             return [np.inf] * 3, [-np.inf] * 3
         return alo, ahi
 
-    def empty(self, i: int) -> bool:
-        return bool(self.is_empty[i])
-
 
 def _morton_order(centres: np.ndarray) -> np.ndarray:
     """Indices that sort points along a Z-order curve (10 bits an axis): near in order, near in space."""

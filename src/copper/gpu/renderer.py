@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 import wgpu
 
-from ..scene import Camera, Node, Scene
+from ..scene import Camera, Scene
 from . import shaders
 from .device import device as default_device
 from .scene_buffers import SceneBuffers
@@ -164,6 +164,3 @@ def shared_renderer() -> Renderer:
         _renderer = Renderer()
     return _renderer
 
-
-def render_frame(shape: Scene | Node, size=(640, 480), **kw) -> Frame:
-    return shared_renderer().render(Scene.of(shape), size, **kw)

@@ -32,14 +32,14 @@ class SceneBuffers:
             size=capacity * INST_FLOATS * 4, usage=wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_DST)
         self.generation += 1
 
-    def update(self, scene: Scene | Node | Program, selected=frozenset()) -> Program:
-        """Encode ``scene`` (unless it is a program already) and upload it; a scene that has not changed
-        since the last call (same object, same model revision, same selection) is not encoded again."""
+    def update(self, scene: Scene | Node, selected=frozenset()) -> Program:
+        """Encode ``scene`` and upload it; a scene that has not changed since the last call (same object,
+        same model revision, same selection) is not encoded again."""
         key = (id(scene), revision(), frozenset(selected))
         if self.program is not None and key == self._key:
             return self.program
-        program = scene if isinstance(scene, Program) else encode(scene, selected)
-        self._key = key if not isinstance(scene, Program) else None
+        program = encode(scene, selected)
+        self._key = key
         self._reserve(program.count)
         if program.count:
             self.device.queue.write_buffer(self.insts, 0, program.data)
