@@ -158,3 +158,77 @@ def test_encoder_boxes_are_the_reference_bounds(rng):
                 assert tree.is_empty[i]
             else:
                 assert np.allclose(tree.lo[i], box[0]) and np.allclose(tree.hi[i], box[1])
+
+
+@pytest.fixture(scope="module")
+def pruned():
+    return FieldEvaluator(grid=True)
+
+
+def _grid_scene(index):
+    from copper.bench import scenes
+
+    if index == 0:
+        return "mixed", scenes.mixed(150, floor=False)
+    if index == 1:
+        return "clustered", scenes.clustered(150, floor=False)
+    if index == 2:
+        return "row", scenes.row(200, floor=False)
+    # every primitive and operator, intersections and nesting at the top level (seeds with much surface)
+    seed = (101, 102, 112, 116)[index - 3]
+    return f"random{seed}", random_scene(np.random.default_rng(seed), n=25, depth=2)
+
+
+@pytest.mark.parametrize("index", range(7))
+def test_world_grid_is_exact_near_the_surface_and_a_lower_bound_beyond(index, pruned, brute):
+    from copper.gpu.grid import EXACT_WITHIN
+
+    (name, scene), rng = _grid_scene(index), np.random.default_rng(index)
+    box = sdf.shape_bounds(scene)
+    pts = rng.uniform(box[0] - 3, box[1] + 3, (20000, 3))
+    # and points on the surface's doorstep: where the renderer's hits and normals are taken
+    d0 = brute.distances(scene, pts)
+    _, grad = brute.gradients(None, pts, 1e-3)
+    near = pts - d0[:, None] * grad / np.maximum(np.linalg.norm(grad, axis=1), 1e-9)[:, None]
+    pts = np.concatenate([pts, near + rng.normal(0, 0.02, near.shape)])
+    exact = brute.distances(scene, pts)
+    d = pruned.distances(scene, pts)
+    grid = pruned.scene.cells
+    assert grid.cells > 1, name
+    close = np.abs(exact) < 0.5 * EXACT_WITHIN
+    assert close.sum() > 1000
+    assert np.max(np.abs(d[close] - exact[close])) < TOL, name
+    outside = exact > 0
+    assert np.all(d[outside] > 0), name  # the sign never changes
+    assert np.all(d[exact < 0] < 0), name
+    # a safe step for the sphere tracer: beyond the margin, smooth blends of left-out nodes may lower the
+    # true value by a little more than the margin allows for, and only there
+    assert np.all(d[outside] <= exact[outside] + 0.01), name
+    assert np.mean(d[outside] > exact[outside] + TOL) < 1e-3, name
+    assert np.mean(d[outside] >= np.minimum(exact[outside], EXACT_WITHIN) - TOL) > 0.999, name
+
+
+def test_world_grid_lists_only_what_is_near():
+    from copper.bench import scenes
+    from copper.gpu import grid
+    from copper.gpu.program import encode
+
+    for n in (200, 2000):
+        program = encode(scenes.mixed(n, floor=False), flat=True)
+        g = grid.build(program)
+        runs = g.words[1:4 * g.cells:4]
+        items_per_cell = (program.items.end - program.items.start).mean()
+        assert g.cells >= 4 * n
+        assert runs.mean() < 12, n  # the same few runs per cell whatever n is
+        assert np.mean(runs) * items_per_cell < 0.05 * program.count or n < 1000
+
+
+def test_an_empty_group_blended_in_changes_nothing():
+    # a group whose first child cuts is empty; blending it in must leave the rest as it is (in f32 the
+    # blend once cancelled to 0 against the empty value)
+    from copper.scene import Group, Scene
+
+    cut = copper.sphere(0.5).copy(op="subtract")
+    scene = Scene(Group(children=[copper.box(0.5).translated(3, 0, 0), Group(children=[cut], k=0.3)]), floor=False)
+    p = np.array([[0.0, 0.0, 0.0], [3.0, 2.0, 0.0]])
+    assert np.allclose(copper.distance(scene, p), [2.5, 1.5], atol=TOL)

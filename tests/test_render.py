@@ -122,6 +122,19 @@ def test_accelerated_image_equals_brute_force(seed):
     assert close.mean() >= 0.995
 
 
+@pytest.mark.parametrize("kind", ["mixed", "clustered"])
+def test_benchmark_scenes_render_the_same_with_and_without_acceleration(kind):
+    from copper.bench import scenes
+
+    scene = scenes.build(kind, 120, floor=True, size=(128, 72))
+    fast = Renderer().render(scene, (128, 72))
+    slow = Renderer(accelerate=False).render(scene, (128, 72))
+    assert (fast.ids > 0).mean() > 0.1  # the objects fill much of the view
+    assert (fast.ids == slow.ids).mean() >= 0.999
+    close = np.all(np.abs(fast.color.astype(int) - slow.color.astype(int)) <= 2, axis=-1)
+    assert close.mean() >= 0.995
+
+
 def _compare_reference(name, image, regen, output_dir, tolerance=2, max_bad=0.001):
     """At most ``max_bad`` of the pixels may differ by more than ``tolerance``/255 in any channel."""
     ref_path = REFS / f"{name}.png"

@@ -17,9 +17,11 @@ CHUNK = 1 << 22  # points per dispatch: 48 MiB in, 80 MiB out
 class FieldEvaluator:
     """Evaluates distance, colour and id of a scene at points; reuse it to keep its buffers."""
 
-    def __init__(self, device: wgpu.GPUDevice | None = None, accelerate: bool = True):
+    def __init__(self, device: wgpu.GPUDevice | None = None, accelerate: bool = True, grid: bool = False):
+        """``grid``: prune by the world grid (``copper.gpu.grid``): exact within its margin of the surface,
+        a lower bound beyond; the default keeps exact values everywhere."""
         self.device = device or default_device()
-        self.scene = SceneBuffers(self.device, cull=accelerate)
+        self.scene = SceneBuffers(self.device, cull=accelerate, grid=grid)
         self._pipelines: dict[str, wgpu.GPUComputePipeline] = {}
         self.grid_params = self.device.create_buffer(size=48, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
         self.params = self.device.create_buffer(size=16, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)

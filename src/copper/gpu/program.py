@@ -34,12 +34,34 @@ BVH_FANOUT = 8
 
 
 @dataclass
+class Items:
+    """Every node of a ``flat`` encoding, in instruction order: node j is instructions ``start[j]:end[j]``
+    (a primitive, or a group's PUSH ... POP), folded into its parent's result (item ``parent[j]``, -1 for
+    the top level) with ``op[j]`` (OP_CODES) and blend radius ``k[j]`` (world units); its field is at
+    least the distance to its world box ``lo[j]..hi[j]`` outside it (lo > hi: empty)."""
+
+    start: np.ndarray
+    end: np.ndarray
+    parent: np.ndarray
+    group: np.ndarray  # bool: a group (PUSH at start, POP at end - 1)
+    lo: np.ndarray
+    hi: np.ndarray
+    op: np.ndarray
+    k: np.ndarray
+    primitives: int
+
+    def __len__(self) -> int:
+        return len(self.start)
+
+
+@dataclass
 class Program:
     """The encoded scene: ``data`` is (n, 32) float32 with the last 4 columns holding int32 bits."""
 
     data: np.ndarray
     nodes: list[Node] = field(default_factory=list)  # the node of each instruction (a group for PUSH/POP)
     bounds: tuple[np.ndarray, np.ndarray] | None = None  # the world box of the whole surface
+    items: Items | None = None  # the nodes of a flat encoding (copper.gpu.grid lists them per cell)
 
     @property
     def count(self) -> int:
@@ -166,7 +188,7 @@ class _Tree:
             e = np.einsum("nij,nj->ni", np.abs(a), half)
             self.lo[prims], self.hi[prims] = c - e, c + e
         # groups, deepest first, folding their children's boxes as the fold folds their fields (the rules of
-        # copper.sdf.bounds); plain floats, since most groups are small and numpy's overhead would dominate
+        # copper.sdf.bounds: the hull of the unions grown by their largest k); plain floats, since most groups are small and numpy's overhead would dominate
         lo, hi = self.lo.tolist(), self.hi.tolist()
         for g in sorted(self.children, key=lambda i: -self.depth[i]):
             lo[g], hi[g] = self._fold_boxes(self.children[g], lo, hi)
@@ -174,7 +196,7 @@ class _Tree:
         self.is_empty = ~np.all(self.lo <= self.hi, axis=1)
 
     def _fold_boxes(self, kids: list[int], lo: list, hi: list) -> tuple[list, list]:
-        alo, ahi = None, None  # None: the empty box
+        alo, ahi, grow = None, None, 0.0  # None: the empty box
         for c in kids:
             node = self.nodes[c]
             clo, chi = lo[c], hi[c]
@@ -184,14 +206,14 @@ class _Tree:
                     if full:
                         alo, ahi = list(clo), list(chi)
                 elif full:
-                    k = node.k * self.parent_s[c]
-                    alo = [min(a, b) - k for a, b in zip(alo, clo)]
-                    ahi = [max(a, b) + k for a, b in zip(ahi, chi)]
+                    alo = [min(a, b) for a, b in zip(alo, clo)]
+                    ahi = [max(a, b) for a, b in zip(ahi, chi)]
+                    grow = max(grow, node.k * self.parent_s[c])
             elif node.op == "intersect" and not full:
-                alo, ahi = None, None
+                alo, ahi, grow = None, None, 0.0
         if alo is None:
             return [np.inf] * 3, [-np.inf] * 3
-        return alo, ahi
+        return [a - grow for a in alo], [b + grow for b in ahi]
 
 
 def _morton_order(centres: np.ndarray) -> np.ndarray:
@@ -205,8 +227,11 @@ def _morton_order(centres: np.ndarray) -> np.ndarray:
     return np.argsort(code, kind="stable")
 
 
-def encode(scene: Scene | Node, selected: set[int] | frozenset[int] = frozenset()) -> Program:
-    """The instruction list of ``scene``; nodes whose id is in ``selected`` carry the selected flag."""
+def encode(scene: Scene | Node, selected: set[int] | frozenset[int] = frozenset(), flat: bool = False) -> Program:
+    """The instruction list of ``scene``; nodes whose id is in ``selected`` carry the selected flag.
+
+    ``flat``: no BVH; every node keeps its place and is one of ``Program.items``, which the world grid
+    (``copper.gpu.grid``) lists per cell instead."""
     root = scene.root if isinstance(scene, Scene) else scene
     if not root.visible:
         return Program(np.zeros((0, INST_FLOATS), np.float32))
@@ -224,6 +249,8 @@ def encode(scene: Scene | Node, selected: set[int] | frozenset[int] = frozenset(
         k = node.k * tree.parent_s[i]
         op = OP_CODES[node.op]
         if isinstance(node, Primitive):
+            if flat:
+                spans.append((len(records), len(records) + 1, i))
             records.append((PRIM_CODES[node.kind], i, op, k, i))
             return
         kids = tree.children[i]
@@ -234,12 +261,14 @@ def encode(scene: Scene | Node, selected: set[int] | frozenset[int] = frozenset(
         group_body(kids, depth + 1, i)
         records.append((CODE_POP, i, op, k, i))
         jumps.append((push, len(records)))
+        if flat:
+            spans.append((push, len(records), i))
 
     def group_body(kids: list[int], depth: int, g: int) -> None:
         run: list[int] = []
         for c in kids + [-1]:
             node = tree.nodes[c] if c >= 0 else None
-            if node is not None and node.op == "union" and node.k == 0.0 and not tree.is_empty[c]:
+            if node is not None and node.op == "union" and node.k == 0.0 and not tree.is_empty[c] and not flat:
                 run.append(c)
                 continue
             if run:
@@ -289,11 +318,29 @@ def encode(scene: Scene | Node, selected: set[int] | frozenset[int] = frozenset(
 
     inside = _inside_points(tree)
     hints: dict[int, np.ndarray] = {}
+    spans: list[tuple[int, int, int]] = []  # (start, end, tree index) of every node's instructions (flat)
     if isinstance(root, Group):
         group_body(tree.children[0], 0, 0)
     else:
         node_instructions(0, 0)
-    return _pack(tree, records, extra_boxes, jumps, selected, hints)
+    program = _pack(tree, records, extra_boxes, jumps, selected, hints)
+    if flat:
+        program.items = _items(tree, spans)
+    return program
+
+
+def _items(tree: _Tree, spans: list[tuple[int, int, int]]) -> Items:
+    spans.sort()
+    start, end, idx = (np.array(col, dtype=np.int64) for col in zip(*spans)) if spans else (np.zeros(0, np.int64),) * 3
+    item_of = np.full(len(tree.nodes), -1, np.int64)
+    item_of[idx] = np.arange(len(idx))
+    parent = item_of[np.maximum(np.array(tree.parent, np.int64)[idx], 0)]
+    parent[np.array(tree.parent, np.int64)[idx] < 0] = -1
+    nodes = [tree.nodes[i] for i in idx]
+    group = np.array([isinstance(nd, Group) for nd in nodes], bool)
+    return Items(start, end, parent, group, tree.lo[idx], tree.hi[idx],
+                 np.array([OP_CODES[nd.op] for nd in nodes], np.int64),
+                 np.array([nd.k for nd in nodes], np.float64) * tree.parent_s[idx], int((~group).sum()))
 
 
 def _inside_points(tree: _Tree) -> np.ndarray:
@@ -334,8 +381,9 @@ def _pack(tree: _Tree, records, extra_boxes, jumps, selected, hints) -> Program:
         row = np.where(box >= 0, box, box + len(all_lo))
         lo, hi = all_lo[row], all_hi[row]
         empty = ~np.all(lo <= hi, axis=1)
+        lo, hi = np.where(empty[:, None], 0.0, lo), np.where(empty[:, None], 0.0, hi)
         data[:, 16:19] = np.where(empty[:, None], NOWHERE, (lo + hi) / 2)
-        data[:, 25:28] = np.where(empty[:, None], 0.0, (hi - lo) / 2)
+        data[:, 25:28] = (hi - lo) / 2
         data[:, 23] = k
         ids = np.array([nd.id for nd in nodes])
         flags = np.isin(ids, list(selected)).astype(np.int64) * FLAG_SELECTED if selected else np.zeros(n, np.int64)

@@ -54,7 +54,7 @@ class Renderer:
 
     def __init__(self, device: wgpu.GPUDevice | None = None, accelerate: bool = True):
         self.device = device or default_device()
-        self.scene = SceneBuffers(self.device, cull=accelerate)
+        self.scene = SceneBuffers(self.device, cull=accelerate, grid=True)
         self.pipeline = self.device.create_compute_pipeline(
             layout="auto", compute={"module": shaders.module(self.device, "render.wgsl"), "entry_point": "render"})
         self.params = self.device.create_buffer(size=PARAMS_BYTES, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)

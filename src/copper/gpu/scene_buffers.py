@@ -1,4 +1,4 @@
-"""The scene on the GPU: the instruction buffer and its header, rewritten on every edit."""
+"""The scene on the GPU: the instruction buffer, its world grid and their header, rewritten on every edit."""
 
 from __future__ import annotations
 
@@ -7,30 +7,43 @@ import wgpu
 
 from ..scene import Node, Scene
 from ..scene.fields import revision
+from . import grid as world_grid
 from .program import INST_FLOATS, Program, encode
+
+INFO_BYTES = 64
 
 
 class SceneBuffers:
-    """Bindings 0 (instructions) and 1 (their count) of every shader that includes ``scene.wgsl``."""
+    """Bindings 0 (instructions), 1 (their header) and 15 (the grid) of every shader that includes
+    ``scene.wgsl``.
 
-    def __init__(self, device: wgpu.GPUDevice, cull: bool = True):
+    ``cull``: skip what the bounding boxes prove cannot change the fold (exact); False evaluates every node
+    at every point (the brute-force reference). ``grid``: also prune by the world grid of
+    ``copper.gpu.grid``, exact within a cell of the surface and a lower bound beyond (what sphere tracing
+    and meshing need; ``copper.distance`` keeps exact values everywhere).
+    """
+
+    def __init__(self, device: wgpu.GPUDevice, cull: bool = True, grid: bool = False):
         self.device = device
-        self.cull = cull  # False: evaluate every node at every point (the brute-force reference)
-        self.info = device.create_buffer(size=16, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
+        self.cull = cull
+        self.use_grid = grid and cull
+        self.info = device.create_buffer(size=INFO_BYTES, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
         self.insts: wgpu.GPUBuffer | None = None
-        self.generation = 0  # bumped when the instruction buffer is replaced, so bind groups are rebuilt
+        self.grid: wgpu.GPUBuffer | None = None
+        self.generation = 0  # bumped when a buffer is replaced, so bind groups are rebuilt
         self.program: Program | None = None
+        self.cells: world_grid.Grid | None = None
         self._key = None
-        self._reserve(64)
+        self.insts = self._reserve(self.insts, 64 * INST_FLOATS * 4, wgpu.BufferUsage.STORAGE)
+        self.grid = self._reserve(self.grid, 256, wgpu.BufferUsage.STORAGE)
 
-    def _reserve(self, count: int) -> None:
-        size = max(count, 1) * INST_FLOATS * 4
-        if self.insts is not None and self.insts.size >= size:
-            return
-        capacity = 1 << (max(count, 64) - 1).bit_length()  # grow by powers of two
-        self.insts = self.device.create_buffer(
-            size=capacity * INST_FLOATS * 4, usage=wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_DST)
+    def _reserve(self, buffer, size: int, usage) -> wgpu.GPUBuffer:
+        """``buffer``, or a new one of at least ``size`` bytes (grown by powers of two) if it is smaller."""
+        if buffer is not None and buffer.size >= size:
+            return buffer
         self.generation += 1
+        return self.device.create_buffer(size=1 << (max(size, 256) - 1).bit_length(),
+                                         usage=usage | wgpu.BufferUsage.COPY_DST)
 
     def update(self, scene: Scene | Node, selected=frozenset()) -> Program:
         """Encode ``scene`` and upload it; a scene that has not changed since the last call (same object,
@@ -38,17 +51,27 @@ class SceneBuffers:
         key = (id(scene), revision(), frozenset(selected))
         if self.program is not None and key == self._key:
             return self.program
-        program = encode(scene, selected)
+        program = encode(scene, selected, flat=self.use_grid)
+        cells = world_grid.build(program) if self.use_grid else world_grid.whole(program.count)
         self._key = key
-        self._reserve(program.count)
+        self.insts = self._reserve(self.insts, program.count * INST_FLOATS * 4, wgpu.BufferUsage.STORAGE)
+        self.grid = self._reserve(self.grid, cells.words.nbytes, wgpu.BufferUsage.STORAGE)
+        queue = self.device.queue
         if program.count:
-            self.device.queue.write_buffer(self.insts, 0, program.data)
-        self.device.queue.write_buffer(self.info, 0, np.array([program.count, int(self.cull), 0, 0], dtype=np.uint32))
-        self.program = program
+            queue.write_buffer(self.insts, 0, program.data)
+        queue.write_buffer(self.grid, 0, cells.words)
+        info = np.zeros(16, dtype=np.uint32)
+        info[0:4] = program.count, int(self.cull), 4 * cells.cells, 0
+        info[4:7] = cells.dims
+        info[8:11] = cells.origin.astype(np.float32).view(np.uint32)
+        info[12:15] = (1.0 / cells.cell).astype(np.float32).view(np.uint32)
+        queue.write_buffer(self.info, 0, info)
+        self.program, self.cells = program, cells
         return program
 
     def entries(self) -> list[dict]:
         return [
             {"binding": 0, "resource": {"buffer": self.insts, "offset": 0, "size": self.insts.size}},
-            {"binding": 1, "resource": {"buffer": self.info, "offset": 0, "size": 16}},
+            {"binding": 1, "resource": {"buffer": self.info, "offset": 0, "size": INFO_BYTES}},
+            {"binding": 15, "resource": {"buffer": self.grid, "offset": 0, "size": self.grid.size}},
         ]

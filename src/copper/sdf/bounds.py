@@ -1,7 +1,9 @@
 """Conservative world-space bounding boxes of nodes.
 
-``shape_bounds`` is the box of what a node itself draws (for a group, the result of its fold): smooth
-unions can bulge past their operands, so they grow the box by k; subtractions and intersections never
+``shape_bounds`` is the box of what a node itself draws (for a group, the result of its fold): the hull of
+its unions' boxes, grown by the largest k of its smooth unions. A smooth union of radius k lies at most
+(k/4)(1 - |a - b|/k)^2 below the smaller operand, so over any chain of them the deficit below the distance to
+the nearest box converges to at most the largest k, not their sum. Subtractions and intersections never
 reach past the running result (the smooth maximum lies above both operands), so they keep its box.
 The boxes hold more than the surface: the computed field is nowhere below the distance to its node's box,
 which is what lets the GPU interpreter skip a node exactly. (An intersection keeps the running box, not
@@ -35,16 +37,19 @@ def _grow(box: Box | None, k: float) -> Box | None:
     return None if box is None else (box[0] - k, box[1] + k)
 
 
-def _fold(acc: Box | None, child: Box | None, op: str, k: float) -> Box | None:
-    if op == "union":
-        if acc is None:
-            return child
-        if child is None:
-            return acc
-        return _grow((np.minimum(acc[0], child[0]), np.maximum(acc[1], child[1])), k)
-    if op == "intersect" and child is None:
-        return None
-    return acc  # subtract, intersect
+def _fold(children: list[tuple[Box | None, str, float]]) -> Box | None:
+    """The box of a fold of (box, op, k): the hull of its unions, grown by the largest k among them."""
+    acc, grow = None, 0.0
+    for child, op, k in children:
+        if op == "union":
+            if acc is None:
+                acc = child
+            elif child is not None:
+                acc = (np.minimum(acc[0], child[0]), np.maximum(acc[1], child[1]))
+                grow = max(grow, k)
+        elif op == "intersect" and child is None:
+            acc, grow = None, 0.0
+    return _grow(acc, grow)
 
 
 def _walk(node: Node, parent: np.ndarray, offset: np.ndarray, out: dict[int, Box | None]) -> Box | None:
@@ -57,10 +62,8 @@ def _walk(node: Node, parent: np.ndarray, offset: np.ndarray, out: dict[int, Box
         assert isinstance(node, Group)
         m = parent @ (transform.matrix(node.rotation) * node.scale)
         t = parent @ np.asarray(node.position) + offset
-        box = None
-        for child in node.children:
-            # the child's k is in this group's units; scale it into the world's
-            box = _fold(box, _walk(child, m, t, out), child.op, child.k * _scale(m))
+        # a child's k is in this group's units; scale it into the world's
+        box = _fold([(_walk(child, m, t, out), child.op, child.k * _scale(m)) for child in node.children])
     out[node.id] = box
     return box
 

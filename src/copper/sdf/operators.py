@@ -33,10 +33,10 @@ def fold(a, b, op: str, k: float):
     else:
         if op == "union":
             h = np.clip(0.5 + 0.5 * (d2 - d1) / k, 0.0, 1.0)  # weight of a
-            d = d2 + (d1 - d2) * h - k * h * (1.0 - h)
+            d = d1 * h + d2 * (1.0 - h) - k * h * (1.0 - h)
         else:
             h = np.clip(0.5 - 0.5 * (d2 - d1) / k, 0.0, 1.0)
-            d = d2 + (d1 - d2) * h + k * h * (1.0 - h)
+            d = d1 * h + d2 * (1.0 - h) + k * h * (1.0 - h)
         w = 1.0 - h  # weight of b
         take_b = w > 0.5
     c = c1 + (c2 - c1) * w[:, None]

@@ -1,5 +1,7 @@
 // The fold operators with colour and id blending; twins of copper/sdf/operators.py.
 // k = 0 is the hard operator, k > 0 the original's polynomial smooth one, whose weight also mixes colours.
+// The blend is written d1 h + d2 (1 - h), not d2 + (d1 - d2) h: with an empty operand (FAR) the latter
+// cancels to 0 in f32.
 
 const FAR: f32 = 1e10;
 const OP_UNION: i32 = 0;
@@ -39,10 +41,10 @@ fn fold(a: Sample, b_in: Sample, op: i32, k: f32) -> Sample {
         var h: f32;
         if (op == OP_UNION) {
             h = clamp(0.5 + 0.5 * (d2 - d1) / k, 0.0, 1.0);
-            d = d2 + (d1 - d2) * h - k * h * (1.0 - h);
+            d = d1 * h + d2 * (1.0 - h) - k * h * (1.0 - h);
         } else {
             h = clamp(0.5 - 0.5 * (d2 - d1) / k, 0.0, 1.0);
-            d = d2 + (d1 - d2) * h + k * h * (1.0 - h);
+            d = d1 * h + d2 * (1.0 - h) + k * h * (1.0 - h);
         }
         w = 1.0 - h;
         take_b = w > 0.5;
@@ -62,8 +64,8 @@ fn fold_distance(d1: f32, d2_in: f32, op: i32, k: f32) -> f32 {
     }
     if (op == OP_UNION) {
         let h = clamp(0.5 + 0.5 * (d2 - d1) / k, 0.0, 1.0);
-        return d2 + (d1 - d2) * h - k * h * (1.0 - h);
+        return d1 * h + d2 * (1.0 - h) - k * h * (1.0 - h);
     }
     let h = clamp(0.5 - 0.5 * (d2 - d1) / k, 0.0, 1.0);
-    return d2 + (d1 - d2) * h + k * h * (1.0 - h);
+    return d1 * h + d2 * (1.0 - h) + k * h * (1.0 - h);
 }

@@ -73,20 +73,28 @@ struct Shadow {
 }
 
 // Soft shadow towards the light, like the original's march (t from 0.05 up to 20, penumbra
-// min(h / (softness t)) shaped by smoothstep) but with steps in [0.02, 2] instead of [0.005, 0.5] and at
-// most 48 of them: on the demo that is 2.7x faster and no pixel moves by more than 4/255.
+// min(h / (softness t)) shaped by smoothstep) but with steps in [0.02, SHADOW_REACH] instead of
+// [0.005, 0.5] and at most 48 of them, and a penumbra that stops widening at SHADOW_REACH world units:
+// the shadow then needs the field only within SHADOW_REACH of the surface, where the world grid's
+// pruned field is exact (copper/gpu/grid.py), so it is the same with and without acceleration.
+const SHADOW_REACH: f32 = 1.0;   // copper.gpu.grid.EXACT_WITHIN
+
 fn shadow_start(p: vec3f, n: vec3f) -> Shadow {
     let to_l = params.light_pos.xyz - p;
     let dist_l = length(to_l);
     let l = to_l / dist_l;
     let origin = p + n * 0.002;
-    var t_max = min(20.0, dist_l);
-    // where the shadow ray stays farther than its penumbra (softness * t) from the scene's box, nothing
-    // darkens it; t is at most the distance to the far side of the box there
-    let centre = 0.5 * (params.box_lo.xyz + params.box_hi.xyz);
-    let reach = length(origin - centre) + 0.5 * length(params.box_hi.xyz - params.box_lo.xyz);
-    let span = box_span(origin, l, params.light_pos.w * min(t_max, reach));
+    let t_max = min(20.0, dist_l);
+    // where the shadow ray stays farther than SHADOW_REACH from the scene's box, nothing darkens it
+    let span = box_span(origin, l, SHADOW_REACH);
     return Shadow(origin, l, max(0.05, span.x), min(t_max, span.y), 1.0);
+}
+
+// One step of the shadow march at distance d from the scene.
+fn shadow_step(sh: ptr<function, Shadow>, d: f32) {
+    let near = min(d, SHADOW_REACH);
+    (*sh).res = min((*sh).res, near / min(params.light_pos.w * (*sh).t, SHADOW_REACH));
+    (*sh).t += clamp(near, 0.02, SHADOW_REACH);
 }
 
 fn shadow_factor(res: f32) -> f32 {
@@ -204,8 +212,7 @@ fn render(@builtin(global_invocation_id) gid: vec3u) {
                 steps = 0u;
             }
         } else {
-            sh.res = min(sh.res, d / (params.light_pos.w * sh.t));
-            sh.t += clamp(d, 0.02, 2.0);
+            shadow_step(&sh, d);
             steps++;
             if (sh.res < 0.001 || sh.t >= sh.t_max || steps >= SHADOW_STEPS) {
                 phase = PHASE_DONE;

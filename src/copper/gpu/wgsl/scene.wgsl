@@ -32,12 +32,38 @@ struct Inst {
 struct SceneInfo {
     count: u32,
     cull: u32,        // 1: skip what the bounding boxes prove cannot change the fold (exact)
-    _pad1: u32,
-    _pad2: u32,
+    runs_at: u32,     // where the runs start in `cells` (4 words a cell before them)
+    _pad: u32,
+    dims: vec4u,      // xyz: cells along each axis of the world grid
+    origin: vec4f,    // xyz: its low corner
+    inv_cell: vec4f,  // xyz: 1 / the edges of a cell
 }
 
 @group(0) @binding(0) var<storage, read> insts: array<Inst>;
 @group(0) @binding(1) var<uniform> scene_info: SceneInfo;
+// The world grid (copper/gpu/grid.py): per cell (first run, run count, clear as f32 bits, 0), then per
+// run (first instruction, end). A point folds only its cell's runs and caps the result by `clear`.
+@group(0) @binding(15) var<storage, read> cells: array<u32>;
+
+struct Cell {
+    run: u32,    // the first run
+    end: u32,    // one past the last
+    cap: f32,    // the result is at most this: a lower bound of the distance to what the cell leaves out
+}
+
+fn grid_cell(p: vec3f) -> Cell {
+    let dims = scene_info.dims.xyz;
+    let lo = scene_info.origin.xyz;
+    let local = (p - lo) * scene_info.inv_cell.xyz;
+    let c = min(vec3u(max(local, vec3f(0.0))), dims - 1u);
+    let idx = 4u * ((c.x * dims.y + c.y) * dims.z + c.z);
+    // outside the grid: every left-out item lies inside it, at least `clear` from the nearest cell
+    let inside = clamp(local, vec3f(0.0), vec3f(dims));
+    let out = (local - inside) / scene_info.inv_cell.xyz;
+    let clear = bitcast<f32>(cells[idx + 2u]);
+    let first = cells[idx];
+    return Cell(first, first + cells[idx + 1u], sqrt(dot(out, out) + clear * clear));
+}
 
 fn primitive_distance(kind: i32, q: vec3f, p0: vec4f) -> f32 {
     switch kind {
@@ -133,10 +159,22 @@ fn scene_sample(p: vec3f) -> Sample {
     var sp: i32 = 0;
     var acc = empty_sample();   // the top of the stack, kept unpacked
     var bound = FAR;
+    let cell = grid_cell(p);
+    var run = cell.run;
     var i: u32 = 0u;
+    var end: u32 = 0u;
+    var resume: u32 = 0u;
     loop {
-        if (i >= scene_info.count) {
-            break;
+        if (i >= end) {  // the next run of the cell's list, from `resume` on if a skip jumped past this one
+            if (run >= cell.end) {
+                break;
+            }
+            let at = scene_info.runs_at + 2u * run;
+            i = max(cells[at], resume);
+            end = cells[at + 1u];
+            run++;
+            bound = FAR;
+            continue;
         }
         let code = insts[i].code;
         let k = insts[i].color_k.w;
@@ -145,6 +183,7 @@ fn scene_sample(p: vec3f) -> Sample {
         } else if (code.x == CODE_PUSH) {
             if (skip(i, code.y, k, p, acc.d, bound)) {
                 i = u32(code.w >> 8u);
+                resume = i;
                 if (!keeps_bound(code, k)) {
                     bound = FAR;
                 }
@@ -169,6 +208,7 @@ fn scene_sample(p: vec3f) -> Sample {
         }
         i++;
     }
+    acc.d = min(acc.d, cell.cap);
     return acc;
 }
 
@@ -178,10 +218,22 @@ fn scene_distance(p: vec3f) -> f32 {
     var sp: i32 = 0;
     var acc = FAR;   // the top of the stack, kept in a register
     var bound = FAR;
+    let cell = grid_cell(p);
+    var run = cell.run;
     var i: u32 = 0u;
+    var end: u32 = 0u;
+    var resume: u32 = 0u;
     loop {
-        if (i >= scene_info.count) {
-            break;
+        if (i >= end) {  // the next run of the cell's list, from `resume` on if a skip jumped past this one
+            if (run >= cell.end) {
+                break;
+            }
+            let at = scene_info.runs_at + 2u * run;
+            i = max(cells[at], resume);
+            end = cells[at + 1u];
+            run++;
+            bound = FAR;
+            continue;
         }
         let code = insts[i].code;
         let k = insts[i].color_k.w;
@@ -190,6 +242,7 @@ fn scene_distance(p: vec3f) -> f32 {
         } else if (code.x == CODE_PUSH) {
             if (skip(i, code.y, k, p, acc, bound)) {
                 i = u32(code.w >> 8u);
+                resume = i;
                 if (!keeps_bound(code, k)) {
                     bound = FAR;
                 }
@@ -213,5 +266,5 @@ fn scene_distance(p: vec3f) -> f32 {
         }
         i++;
     }
-    return acc;
+    return min(acc, cell.cap);
 }
