@@ -1,16 +1,21 @@
 #!/usr/bin/env bash
 # The benchmark run on a lent NVIDIA GPU (see ../shared/GPU.md): the original's row first (the headline
 # ratios), then the mixed and clustered scenes, each in its own time box so one slow row cannot lose the rest.
-# Usage on the GPU machine: source .gpu/env.sh; benchmarks/gpu_bench.sh OUTDIR
+# The seed modes stop at N = 200 and brute force at N = 1000 (above that a frame takes seconds).
+# Usage on the GPU machine: source .gpu/env.sh; benchmarks/gpu_bench.sh OUTDIR [mesh]
 set -u
 out=${1:-results}
 mkdir -p "$out"
 python3 -c "import wgpu; print(wgpu.gpu.request_adapter_sync(power_preference='high-performance').info)"
-timeout 180 python3 -m copper bench --scenes row --n 20,50,100,200,1000 --floor off,on --frames 50 \
-  --seed-max-n 200 --json "$out/row.json" 2>&1 | tee "$out/row.txt"
-timeout 120 python3 -m copper bench --scenes clustered --n 20,200,1000,5000,10000 --floor on \
-  --modes copper,brute,seed,seed-compute --frames 30 --seed-max-n 200 --json "$out/clustered.json" 2>&1 | tee "$out/clustered.txt"
-timeout 100 python3 -m copper bench --scenes mixed --n 20,200,1000 --floor on \
-  --modes copper,brute,seed,seed-compute --frames 30 --seed-max-n 200 --json "$out/mixed.json" 2>&1 | tee "$out/mixed.txt"
-timeout 130 python3 benchmarks/bench_mesh.py --resolutions 128,256,512,1024 --max-seconds 60 \
-  --json "$out/mesh.json" 2>&1 | tee "$out/mesh.txt"
+if [ "${2:-}" = mesh ]; then
+  timeout 300 python3 benchmarks/bench_mesh.py --resolutions 128,256,512,1024 --max-seconds 60 \
+    --json "$out/mesh.json" 2>&1 | tee "$out/mesh.txt"
+  exit 0
+fi
+bench="python3 -m copper bench --seed-max-n 200"
+timeout 150 $bench --scenes row --n 20,50,100,200,1000 --floor off,on --frames 50 --json "$out/row.json" 2>&1 | tee "$out/row.txt"
+timeout 60 $bench --scenes row --n 5000,10000 --floor on --modes copper --frames 50 --json "$out/row-big.json" 2>&1 | tee "$out/row-big.txt"
+for scene in mixed clustered; do
+  timeout 110 $bench --scenes $scene --n 20,200,1000 --floor on --frames 20 --json "$out/$scene.json" 2>&1 | tee "$out/$scene.txt"
+  timeout 60 $bench --scenes $scene --n 5000,10000 --floor on --modes copper --frames 30 --json "$out/$scene-big.json" 2>&1 | tee "$out/$scene-big.txt"
+done
