@@ -19,7 +19,8 @@ from copper.gpu.renderer import Renderer
 
 SIZE = (64, 36)
 ROW_KEYS = {"scene", "n", "floor", "shadows", "mode", "size", "frames", "timing", "median_ms", "p95_ms",
-            "wall_median_ms", "fps", "build_s", "edit_move_ms", "edit_add_ms", "edit_delete_ms", "skipped"}
+            "wall_median_ms", "fps", "build_s", "edit_move_ms", "edit_add_ms", "edit_delete_ms", "evals_per_px",
+            "skipped"}
 
 
 @pytest.fixture(scope="module")
@@ -119,6 +120,10 @@ def test_run_rows_carry_the_fields_and_positive_numbers():
         assert math.isclose(r["fps"], 1e3 / r["median_ms"]) and r["size"] == "32x18"
     copper = [r for r in done if r["mode"] == "copper"]
     assert all(r[k] > 0 for r in copper for k in ("edit_move_ms", "edit_add_ms", "edit_delete_ms"))
+    evals = {(r["n"], r["mode"]): r["evals_per_px"] for r in done if r["mode"] in ("copper", "brute")}
+    assert all(v > 0 for v in evals.values())
+    assert evals[(6, "copper")] < evals[(6, "brute")]  # the grid prunes: fewer primitives a pixel
+    assert all(r["evals_per_px"] is None for r in done if r["mode"].startswith("seed"))
     skipped = [r for r in rows if r["skipped"]]
     assert {r["mode"] for r in skipped} == {"seed", "seed-compute"} and "N <= 4" in skipped[0]["skipped"]
     assert "skipped: seed modes capped" in table_row(skipped[0])

@@ -155,7 +155,8 @@ def cmd_bench(args) -> int:
     if not args.no_edits and "copper" in config.modes:
         print("move/add/del ms: copper mode, from the edit of the scene through update and render to the "
               "finished frame")
-    print("evaluations per pixel: not measured (it needs a counting variant of the shaders)")
+    print("evals/px: copper and brute modes, primitives evaluated per pixel in one frame (march, normal, "
+          "shadow and colour), from a counting build of the shader")
     lines = report.ratios(rows)
     if lines:
         print("\n".join(lines))

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 from ..gpu.device import describe
 from ..gpu.device import device as default_device
+from ..gpu.renderer import Renderer
 from . import scenes
 from .edits import edit_latency
 from .modes import MODES, SEED_MODES, CopperMode, make
@@ -30,6 +31,7 @@ class Config:
     timing: str | None = None  # 'timestamp', 'wall', or None: timestamps where the device has them
     edits: bool = True
     edit_reps: int = 5
+    count: bool = True  # evaluations per pixel (Copper's modes: one frame of a counting build)
     extra: dict = field(default_factory=dict)
 
     def check(self) -> Config:
@@ -67,6 +69,7 @@ def run(config: Config, device=None, progress: Callable[[str], None] | None = No
     device = device or default_device()
     method = header(config, device)["timing"]
     modes = {name: make(name, device) for name in config.modes}
+    counters: dict[str, Renderer] = {}
     if info is not None:
         info["pipeline_s"] = {name: m.pipeline_s for name, m in modes.items() if m.pipeline_s is not None}
     size = tuple(config.size)
@@ -82,7 +85,7 @@ def run(config: Config, device=None, progress: Callable[[str], None] | None = No
                                "size": f"{size[0]}x{size[1]}", "frames": config.frames, "timing": method,
                                "median_ms": None, "p95_ms": None, "wall_median_ms": None, "fps": None, "build_s": None,
                                "edit_move_ms": None, "edit_add_ms": None, "edit_delete_ms": None,
-                               "skipped": None}
+                               "evals_per_px": None, "skipped": None}
                         if name in SEED_MODES and n > config.seed_max_n:
                             row["skipped"] = f"seed modes capped at N <= {config.seed_max_n} (--seed-max-n)"
                             yield row
@@ -102,4 +105,13 @@ def run(config: Config, device=None, progress: Callable[[str], None] | None = No
                             e = edit_latency(mode.renderer, scene, reps=min(config.edit_reps, config.frames))
                             row["edit_move_ms"], row["edit_add_ms"] = e["move"], e["add"]
                             row["edit_delete_ms"] = e["delete"]
+                        if config.count and isinstance(mode, CopperMode):
+                            row["evals_per_px"] = evaluations_per_pixel(counters, mode, scene, size)
                         yield row
+
+
+def evaluations_per_pixel(counters: dict, mode: CopperMode, scene, size) -> float:
+    """The mean number of primitives a pixel of ``mode`` evaluates in one frame of ``scene``."""
+    if mode.name not in counters:
+        counters[mode.name] = Renderer(mode.renderer.device, accelerate=mode.renderer.scene.cull, count=True)
+    return float(counters[mode.name].render(scene, size).depth.mean())

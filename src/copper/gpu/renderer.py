@@ -52,11 +52,19 @@ def check_size(size) -> tuple[int, int]:
 class Renderer:
     """Owns the pipeline, the scene buffers and the target textures; reuse one across frames."""
 
-    def __init__(self, device: wgpu.GPUDevice | None = None, accelerate: bool = True):
+    def __init__(self, device: wgpu.GPUDevice | None = None, accelerate: bool = True, count: bool = False):
+        """``count``: the benchmark's counting build, whose depth image holds the primitives each pixel
+        evaluated instead of the depth."""
         self.device = device or default_device()
         self.scene = SceneBuffers(self.device, cull=accelerate, grid=True)
-        self.pipeline = self.device.create_compute_pipeline(
-            layout="auto", compute={"module": shaders.module(self.device, "render.wgsl"), "entry_point": "render"})
+        if count:
+            code = shaders.source("render.wgsl").replace("const COUNT_EVALUATIONS: bool = false;",
+                                                         "const COUNT_EVALUATIONS: bool = true;")
+            module = self.device.create_shader_module(label="render.wgsl (counting)", code=code)
+        else:
+            module = shaders.module(self.device, "render.wgsl")
+        self.pipeline = self.device.create_compute_pipeline(layout="auto", compute={"module": module, "entry_point": "render"})
+        self.counting = count
         self.params = self.device.create_buffer(size=PARAMS_BYTES, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
         self.size: tuple[int, int] = (0, 0)
         self.targets: dict[str, wgpu.GPUTexture] = {}
@@ -134,7 +142,8 @@ class Renderer:
         color = self._read_texture("color", 4).view(np.uint8).reshape(h, w, 4)
         depth = self._read_texture("depth", 4).view(np.float32).reshape(h, w).copy()
         ids = self._read_texture("ids", 4).view(np.int32).reshape(h, w)
-        depth[ids == -1] = np.inf
+        if not self.counting:
+            depth[ids == -1] = np.inf
         return Frame(color, depth, ids)
 
     def read_pixel(self, name: str, x: int, y: int):

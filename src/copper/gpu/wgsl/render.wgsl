@@ -10,6 +10,7 @@ const FLOOR_Y: f32 = -1.0;
 const FLOOR_ID: i32 = 0;
 const AMBIENT: f32 = 0.2;
 const SHININESS: f32 = 32.0;
+const COUNT_EVALUATIONS: bool = false;  // true in the benchmark's counting build: depth = evaluations
 
 struct RenderParams {
     eye: vec4f,          // xyz eye; w: tan(fov / 2)
@@ -225,7 +226,7 @@ fn render(@builtin(global_invocation_id) gid: vec3u) {
     if (!hit) {
         let sky = mix(params.bg_bottom.rgb, params.bg_top.rgb, clamp(rd.y * 0.5 + 0.5, 0.0, 1.0));
         textureStore(out_color, pix, vec4f(sky, 1.0));
-        textureStore(out_depth, pix, vec4f(1e30, 0.0, 0.0, 0.0));
+        textureStore(out_depth, pix, vec4f(select(1e30, f32(evaluations), COUNT_EVALUATIONS), 0.0, 0.0, 0.0));
         textureStore(out_id, pix, vec4i(-1, 0, 0, 0));
         return;
     }
@@ -243,6 +244,6 @@ fn render(@builtin(global_invocation_id) gid: vec3u) {
         color = shade(p, n, -rd, base, shadow);
     }
     textureStore(out_color, pix, vec4f(clamp(color, vec3f(0.0), vec3f(1.0)), 1.0));
-    textureStore(out_depth, pix, vec4f(t, 0.0, 0.0, 0.0));
+    textureStore(out_depth, pix, vec4f(select(t, f32(evaluations), COUNT_EVALUATIONS), 0.0, 0.0, 0.0));
     textureStore(out_id, pix, vec4i(id, 0, 0, 0));
 }

@@ -78,8 +78,13 @@ fn primitive_distance(kind: i32, q: vec3f, p0: vec4f) -> f32 {
     }
 }
 
+// Primitives evaluated by this invocation: the benchmark's counting build of render.wgsl writes it out;
+// elsewhere it is never read, and the compiler drops it.
+var<private> evaluations: u32 = 0u;
+
 // Instructions are read field by field, so that a skipped one costs its box and code, not 128 bytes.
 fn inst_distance(i: u32, kind: i32, p: vec3f) -> f32 {
+    evaluations++;
     let m0 = insts[i].m0;
     let m1 = insts[i].m1;
     let m2 = insts[i].m2;
