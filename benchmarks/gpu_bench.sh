@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The benchmark run on a lent NVIDIA GPU (see ../shared/GPU.md): the original's row first (the headline
 # ratios), then the mixed and clustered scenes, each in its own time box so one slow row cannot lose the rest.
-# The seed modes stop at N = 200 and brute force at N = 1000 (above that a frame takes seconds). About 420 s.
+# The seed modes stop at N = 200 and brute force at N = 1000 (above that a frame takes seconds). About 400 s.
 # Usage on the GPU machine: source .gpu/env.sh; benchmarks/gpu_bench.sh OUTDIR [mesh]
 set -u
 out=${1:-results}
@@ -12,11 +12,11 @@ if [ "${2:-}" = mesh ]; then
     --json "$out/mesh.json" 2>&1 | tee "$out/mesh.txt"
   exit 0
 fi
-bench="python3 -m copper bench --seed-max-n 200"
-timeout 130 $bench --scenes row --n 20,50,100,200,1000 --floor off,on --frames 50 --json "$out/row.json" 2>&1 | tee "$out/row.txt"
-timeout 45 $bench --scenes row --n 5000,10000 --floor on --modes copper --frames 50 --json "$out/row-big.json" 2>&1 | tee "$out/row-big.txt"
+bench="python3 -m copper bench --seed-max-n 200 --frames 50"
+timeout 120 $bench --scenes row --n 20,50,100,200,1000 --floor off,on --json "$out/row.json" 2>&1 | tee "$out/row.txt"
+timeout 40 $bench --scenes row --n 5000,10000 --floor on --modes copper --json "$out/row-big.json" 2>&1 | tee "$out/row-big.txt"
 for scene in mixed clustered; do
   # the seed modes take about 30 s to compile a scene of 200 here; the row holds the comparison with them
-  timeout 70 $bench --scenes $scene --n 20,200,1000 --floor on --modes copper,brute --frames 30 --json "$out/$scene.json" 2>&1 | tee "$out/$scene.txt"
-  timeout 50 $bench --scenes $scene --n 5000,10000 --floor on --modes copper --frames 30 --json "$out/$scene-big.json" 2>&1 | tee "$out/$scene-big.txt"
+  timeout 45 $bench --scenes $scene --n 20,200 --floor on --modes brute --json "$out/$scene-brute.json" 2>&1 | tee "$out/$scene-brute.txt"
+  timeout 60 $bench --scenes $scene --n 20,200,1000,5000,10000 --floor on --modes copper --json "$out/$scene.json" 2>&1 | tee "$out/$scene.txt"
 done
