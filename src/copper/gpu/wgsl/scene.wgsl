@@ -158,9 +158,13 @@ fn from_slot(s: Slot) -> Sample {
     return Sample(s.d, vec3f(rg, b), s.id, i32(s.b_flags >> 16u));
 }
 
+// The stacks live at module scope, so they are zero-initialised once per invocation rather than at every
+// call (on lavapipe that was a large part of a step's cost); every slot is written before it is read.
+var<private> stack_slots: array<Slot, STACK>;
+var<private> stack_d: array<f32, STACK>;
+
 // Distance, colour and id of the scene at world point p.
 fn scene_sample(p: vec3f) -> Sample {
-    var stack: array<Slot, STACK>;
     var sp: i32 = 0;
     var acc = empty_sample();   // the top of the stack, kept unpacked
     var bound = FAR;
@@ -194,13 +198,13 @@ fn scene_sample(p: vec3f) -> Sample {
                 }
                 continue;
             }
-            stack[sp] = to_slot(acc);
+            stack_slots[sp] = to_slot(acc);
             sp = min(sp + 1, STACK - 1);
             acc = empty_sample();
             bound = FAR;
         } else if (code.x == CODE_POP) {
             sp = max(sp - 1, 0);
-            acc = fold(from_slot(stack[sp]), acc, code.y, k);
+            acc = fold(from_slot(stack_slots[sp]), acc, code.y, k);
             bound = FAR;
         } else {
             if (!skip(i, code.y, k, p, acc.d, bound)) {
@@ -219,7 +223,6 @@ fn scene_sample(p: vec3f) -> Sample {
 
 // The distance alone: what marching and shadows need, with a stack of floats only.
 fn scene_distance(p: vec3f) -> f32 {
-    var stack: array<f32, STACK>;
     var sp: i32 = 0;
     var acc = FAR;   // the top of the stack, kept in a register
     var bound = FAR;
@@ -253,13 +256,13 @@ fn scene_distance(p: vec3f) -> f32 {
                 }
                 continue;
             }
-            stack[sp] = acc;
+            stack_d[sp] = acc;
             sp = min(sp + 1, STACK - 1);
             acc = FAR;
             bound = FAR;
         } else if (code.x == CODE_POP) {
             sp = max(sp - 1, 0);
-            acc = fold_distance(stack[sp], acc, code.y, k);
+            acc = fold_distance(stack_d[sp], acc, code.y, k);
             bound = FAR;
         } else {
             if (!skip(i, code.y, k, p, acc, bound)) {
