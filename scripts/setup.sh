@@ -10,7 +10,7 @@ if ! ls /usr/share/vulkan/icd.d/*.json /etc/vulkan/icd.d/*.json >/dev/null 2>&1;
   need+=(mesa-vulkan-drivers libvulkan1)
 fi
 command -v Xvfb >/dev/null 2>&1 || need+=(xvfb)
-ldconfig -p 2>/dev/null | grep -q 'libGL.so.1' || need+=(libgl1 libegl1)
+ldconfig -p 2>/dev/null | grep 'libGL.so.1' >/dev/null || need+=(libgl1 libegl1)  # not grep -q: with pipefail its early exit fails the pipe
 if [ ${#need[@]} -gt 0 ]; then
   if command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
     echo "setup: installing ${need[*]}" >&2

@@ -114,10 +114,15 @@ def test_bounds_cut_and_close_the_shape():
 
 
 def test_chunk_seams_weld():
-    # 200 voxels cross several chunks (34 voxels each); a torus at an odd place crosses their seams
-    m = copper.mesh(copper.torus(1, 0.05).translated(0.013, 0.007, 0.003), 200)
+    from copper.mesh.dual_contour import CELLS
+
+    # a torus at an odd place crosses the seams of several chunks
+    shape = copper.torus(1, 0.05).translated(0.013, 0.007, 0.003)
+    m = copper.mesh(shape, 2 * CELLS + 20)
     assert m.is_watertight and m.is_winding_consistent
     assert len(trimesh.grouping.unique_rows(m.vertices)[0]) == len(m.vertices)
+    again = copper.mesh(shape, 2 * CELLS + 20)  # the same mesh, in the same order, every time
+    assert np.array_equal(m.vertices, again.vertices) and np.array_equal(m.faces, again.faces)
 
 
 def test_progress_and_cancel():
@@ -264,26 +269,38 @@ def test_cli_argument_errors(tmp_path, capsys):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_eval_grid_matches_the_reference():
+@pytest.mark.parametrize("bounds", [None, (-1, -1, -1, 1, 1, 0.2)])
+def test_chunk_samples_match_the_reference(bounds):
     from copper.gpu.field import shared_evaluator
+    from copper.mesh.dual_contour import SIDE, Contour, box_distance
+    from copper.mesh.grid import plan
 
-    shape = copper.Scene.of((copper.box(0.6) - copper.sphere(0.7)).translated(0.1, 0, 0))
-    origin, h, dims = np.array([-1.0, -0.9, -0.8]), 0.05, (41, 37, 33)
+    scene = copper.Scene.of((copper.box(0.6) - copper.sphere(0.7)).translated(0.1, 0, 0))
+    grid = plan(scene, 300, bounds=bounds)  # several chunks a side
+    h = grid.voxel
     ev = shared_evaluator()
-    d, rgb = ev.eval_grid(shape, origin, h, dims, color=True)
-    idx = np.stack(np.meshgrid(*[np.arange(n) for n in dims], indexing="ij"), -1)
-    ref_d, ref_rgb, _ = sdf.evaluate(shape, (origin + h * idx).reshape(-1, 3))
-    assert d.shape == dims and rgb.shape == (*dims, 3)
-    assert np.abs(d.ravel() - ref_d).max() < 1e-5
-    # colours agree except where the two operands tie to float precision (the hard operator picks either)
-    assert np.mean(np.abs(rgb.reshape(-1, 3) - ref_rgb).max(axis=1) > 1e-5) < 0.002
-    # with a band: exact near the surface, elsewhere a bound with the right sign beyond the band
-    banded = ev.eval_grid(shape, origin, h, dims, band=h).ravel()
-    near = np.abs(ref_d) <= h
-    assert np.abs(banded[near] - ref_d[near]).max() < 1e-5
-    far = ~near
-    assert np.all(np.sign(banded[far]) == np.sign(ref_d[far]))
-    assert np.all(np.abs(banded[far]) > h * 0.999) and np.all(np.abs(banded[far]) <= np.abs(ref_d[far]) + 1e-5)
+    ev.scene.update(scene)
+    contour = Contour(ev, grid)
+    base = contour.active_chunks()[1]
+    d = contour.samples(base).reshape(-1)
+    # every sample near the surface, and a random sample of the rest
+    rng = np.random.default_rng(0)
+    pick = np.union1d(np.flatnonzero((d != 0) & (np.abs(d) < 3 * h)), rng.choice(len(d), 200_000, replace=False))
+    idx = base + np.stack(np.unravel_index(pick, (SIDE,) * 3), 1)
+    pick = pick[np.all((idx >= 0) & (idx <= grid.cells), axis=1)]  # outside the grid nothing is solid
+    idx = base + np.stack(np.unravel_index(pick, (SIDE,) * 3), 1)
+    pts = grid.origin + h * idx
+    ref = sdf.distance(scene, pts)
+    if bounds is not None:
+        ref = np.maximum(ref, box_distance(pts, *grid.crop))
+    d = d[pick]
+    # exact within two voxels of the surface (the normals' stencil), elsewhere of the right sign
+    near = np.abs(ref) <= 2 * h
+    assert near.sum() > 10000
+    assert np.abs(d[near] - ref[near]).max() < 1e-5
+    assert np.all((d < 0) == (ref < 0))
+    bound = ~near & (d != 0)  # zero: a block outside, left unwritten
+    assert np.all(np.abs(d[bound]) > 2 * h * 0.999) and np.all(np.abs(d[bound]) <= np.abs(ref[bound]) + 1e-5)
 
 
 def test_terminal_bar_only_on_a_tty():

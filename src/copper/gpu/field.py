@@ -23,7 +23,6 @@ class FieldEvaluator:
         self.device = device or default_device()
         self.scene = SceneBuffers(self.device, cull=accelerate, grid=grid)
         self._pipelines: dict[str, wgpu.GPUComputePipeline] = {}
-        self.grid_params = self.device.create_buffer(size=48, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
         self.params = self.device.create_buffer(size=16, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
 
     def evaluate(self, scene: Scene | Node, points) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -38,7 +37,7 @@ class FieldEvaluator:
         keeps the uploaded one."""
         if scene is not None:
             self.scene.update(scene)
-        return self._over_points("eval_distances", points, {8: 4})[8].view(np.float32).reshape(-1)
+        return self._over_points("eval_distances", points, {6: 4})[6].view(np.float32).reshape(-1)
 
     def gradients(self, scene: Scene | Node | None, points, eps: float) -> tuple[np.ndarray, np.ndarray]:
         """(distance (N,), gradient (N, 3)) at ``points``, by tetrahedral differences of step ``eps`` (world units).
@@ -95,97 +94,6 @@ class FieldEvaluator:
             for b, buf in outs.items():
                 result[b][start:start + m] = np.frombuffer(dev.queue.read_buffer(buf), np.uint8).reshape(m, -1)
         return result
-
-    # -- regular grids (the mesher) -------------------------------------------------------------------
-    def eval_grid(self, scene: Scene | Node, origin, voxel: float, dims, color: bool = False,
-                  band: float = float("inf")):
-        """The field on the grid ``origin + voxel * (i, j, k)`` for ``0 <= (i, j, k) < dims``, generated on the GPU.
-
-        Returns distance (nx, ny, nz) float32 (world units), and with ``color=True`` also colour
-        (nx, ny, nz, 3). A finite ``band`` (world units) lets points provably farther than it from the
-        surface get a bound of their distance (right sign, magnitude > band) instead of the exact value.
-        Large grids go in slabs along x so no dispatch exceeds ``CHUNK`` points.
-        """
-        nx, ny, nz = (int(n) for n in dims)
-        if min(nx, ny, nz) < 1:
-            raise ValueError(f"grid dims must be positive, got {tuple(dims)}")
-        py, pz = -(-ny // 4) * 4, -(-nz // 4) * 4
-        slab = max(4, min(-(-nx // 4) * 4, CHUNK // (py * pz) // 4 * 4))
-        bases = np.array([(x, 0, 0) for x in range(0, nx, slab)], dtype=np.int32)
-        self.scene.update(scene)
-        out = self.eval_blocks(None, origin, voxel, bases, (slab, py, pz), color=color, band=band)
-        d = out[0].reshape(-1, py, pz)[:nx, :ny, :nz]
-        if not color:
-            return d
-        return d, out[1].reshape(-1, py, pz, 3)[:nx, :ny, :nz]
-
-    def eval_blocks(self, scene: Scene | Node | None, origin, voxel: float, bases, dims, color: bool = False,
-                    band: float = float("inf")):
-        """The field on blocks of one grid: block b holds grid indices ``bases[b] + [0, dims)``.
-
-        ``dims`` must be multiples of 4 (the shader's bricks); ``band`` as in :meth:`eval_grid` (ignored
-        with ``color``). ``scene`` None keeps the scene already uploaded. Returns (distance (B, *dims)
-        float32, colour (B, *dims, 3) or None).
-        """
-        if any(int(n) % 4 for n in dims):
-            raise ValueError(f"block dims must be multiples of 4, got {tuple(dims)}")
-        if scene is not None:
-            self.scene.update(scene)
-        bases = np.asarray(bases, dtype=np.int32).reshape(-1, 3)
-        dims = tuple(int(n) for n in dims)
-        per = dims[0] * dims[1] * dims[2]
-        step = max(1, CHUNK // per)
-        ds, cs = [], []
-        for start in range(0, len(bases), step):
-            d, c = self._run_grid(origin, voxel, bases[start:start + step], dims, color, band)
-            ds.append(d)
-            cs.append(c)
-        d = np.concatenate(ds).reshape(len(bases), *dims)
-        if not color:
-            return d, None
-        return d, np.concatenate(cs).reshape(len(bases), *dims, 3)
-
-    def _run_grid(self, origin, voxel, bases, dims, color, band):
-        dev = self.device
-        usage = wgpu.BufferUsage
-        pipeline, params = self._pipeline("eval_grid_color" if color else "eval_grid"), self.grid_params
-        n = len(bases) * dims[0] * dims[1] * dims[2]
-        base4 = np.zeros((len(bases), 4), np.int32)
-        base4[:, :3] = bases
-        inp = dev.create_buffer_with_data(data=base4, usage=usage.STORAGE)
-        out_d = dev.create_buffer(size=n * 4, usage=usage.STORAGE | usage.COPY_SRC)
-        groups = -(-n // WORKGROUP)
-        gx = min(groups, 65535)
-        gy = -(-groups // gx)
-        head = np.zeros(12, np.float32)
-        head[0:3] = origin
-        head[3] = voxel
-        head.view(np.uint32)[4:9] = (*dims, n, gx * WORKGROUP)
-        head[9] = min(band, 3e38)
-        dev.queue.write_buffer(params, 0, head)
-        entries = [
-            *self.scene.entries(),
-            {"binding": 6, "resource": {"buffer": params, "offset": 0, "size": 48}},
-            {"binding": 7, "resource": {"buffer": inp, "offset": 0, "size": inp.size}},
-            {"binding": 8, "resource": {"buffer": out_d, "offset": 0, "size": out_d.size}},
-        ]
-        if color:
-            out_c = dev.create_buffer(size=n * 16, usage=usage.STORAGE | usage.COPY_SRC)
-            entries.append({"binding": 9, "resource": {"buffer": out_c, "offset": 0, "size": out_c.size}})
-        bind = dev.create_bind_group(layout=pipeline.get_bind_group_layout(0), entries=entries)
-        enc = dev.create_command_encoder()
-        cp = enc.begin_compute_pass()
-        cp.set_pipeline(pipeline)
-        cp.set_bind_group(0, bind)
-        if not color:  # a workgroup per brick of 64 points
-            gx = min(n // 64, 65535)
-            gy = -(-(n // 64) // gx)
-        cp.dispatch_workgroups(gx, gy, 1)
-        cp.end()
-        dev.queue.submit([enc.finish()])
-        d = np.frombuffer(dev.queue.read_buffer(out_d), dtype=np.float32)
-        c = np.frombuffer(dev.queue.read_buffer(out_c), dtype=np.float32).reshape(-1, 4)[:, :3] if color else None
-        return d, c
 
 
 _evaluator: FieldEvaluator | None = None

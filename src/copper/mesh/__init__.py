@@ -4,9 +4,9 @@
     m = copper.mesh(copper.sphere(1) - copper.box(0.5), resolution=256)   # a trimesh.Trimesh
     copper.export_mesh(shape, "part.glb", resolution=256)
 
-Files: ``sampler`` (chunks and the GPU), ``cell_table`` (the sheets of a cell), ``dual_contour`` (vertices
-and quads), ``mesher`` (welding, triangles, colours), ``writer`` (files), ``grid`` (bounds and memory),
-``progress`` (callbacks and cancellation).
+Files: ``dual_contour`` (chunks, sampling, vertices and triangles, on the GPU: ``gpu/wgsl/mesh.wgsl``),
+``cell_table`` (the sheets of a cell), ``mesher`` (welding the chunks, the mesh), ``writer`` (files), ``grid``
+(bounds and memory), ``progress`` (callbacks and cancellation).
 """
 
 from __future__ import annotations

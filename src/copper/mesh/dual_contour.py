@@ -1,232 +1,288 @@
-"""Dual contouring of sampled chunks: a vertex per sheet of surface in each cell, placed by a QEF.
+"""Dual contouring on the GPU (``gpu/wgsl/mesh.wgsl``): a vertex per sheet of surface in each cell, placed by a QEF.
 
 Each cell crossed by the surface gets one vertex per sheet (``cell_table``), placed where the tangent
 planes at its edge crossings meet (least squares, with small eigenvalues dropped so flat and smooth
 regions fall back to the crossings' mean): on a crease or a corner the planes meet on it, so sharp
-features stay sharp, while smooth ones stay smooth. Every crossed edge gives a quad joining the vertices
-of the four cells around it. Vertices are named by a global key (cell index * 4 + sheet), so chunks that
-compute the same cell weld by name and their seams cannot crack.
+features stay sharp, while smooth ones stay smooth. Normals come from the sampled grid where the field is
+smooth there, else from the field itself, after bisecting the edge onto the surface where the straight
+interpolation misses it. Every crossed edge gives a quad joining the vertices of the four cells around it,
+split in two triangles along the diagonal that stays on the surface.
+
+The grid is cut into chunks of ``CELLS`` cells a side, each sampled with two more points on every side
+(``SIDE``): a chunk computes the vertices of its own cells and of the layer of cells just before them, which
+the chunks before own, so it makes the quads of all its own edges alone; those copies agree bit for bit
+with the owners' vertices, and the mesher welds them by cell. A chunk whose centre distance exceeds its half
+diagonal (plus a voxel) is skipped; inside the others the field is exact only within two voxels of the
+surface, which is all the contouring reads: blocks, bricks and octants that their centre's distance proves
+farther get a bound. The field is a distance bound (1-Lipschitz), so the distance at a centre proves how far
+everything around it is from the surface. Each batch of chunks takes two round trips: the samples and how
+many edges, vertices and quads each brick near the surface adds (the CPU sums them, so the numbering is
+the same on every run), then the mesh.
 """
 
 from __future__ import annotations
 
+import functools
+import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
+import wgpu
 
-from .cell_table import SHEET
-from .sampler import SIDE, Batch
+from ..gpu import shaders
+from ..gpu.field import FieldEvaluator
+from .cell_table import SHEET, SHEETS
+from .grid import Grid
 
-SMOOTH = 0.05     # second differences below this many voxels: the grid's own gradient is good enough
-FLAT = 0.999     # a cell's mean unit normal this long: its normals agree within about 2.5 degrees
-EIGEN_CUT = 0.02  # QEF eigenvalues below this fraction of the largest are dropped (a plane or a crease, not a corner)
-BISECTIONS = 5  # halvings of a crossed edge where the field bends (error below 1/64 voxel on a crease)
-ON_SURFACE = 0.01  # voxels: an interpolated crossing the GPU finds this close to the surface is kept
-MARGIN = 0.0    # voxels a vertex may lie outside its cell
-_NC = SIDE - 1   # cells per chunk axis, counting the overlap
+SIDE = 136         # samples per chunk axis (a multiple of the shader's block of 8)
+CELLS = SIDE - 4   # cells a chunk owns per axis
+BATCH = max(1, (6 << 20) // SIDE ** 3)  # chunks sent to the GPU together (at most the shader's 256)
+FLAG = 0x80000000  # vertex id bit: an owned vertex the next chunks refer to; triangle bit: a tiny quad
+WORKGROUP = 64
+PARAM_BYTES = 80 + 64 * 16 + 256 * 16
+assert BATCH <= 256 and BATCH * SIDE ** 3 * 4 < FLAG  # the shader's chunk table; vertex ids
+
+_S = wgpu.BufferUsage
+# entry points that run over a work list the GPU fills: their slot of indirect dispatch arguments
+_LISTED = {"sample_bricks": 0, "sample_octants": 1, "sample_points": 2, "refine_crossings": 3,
+           "bisect_crossings": 4, "split_bent": 5, "count_bricks": 6, "list_bricks": 6}
+_FIRST_MESH_LIST = 3  # counters before it (the sampling's lists) live on from the first round trip to the second
 
 
 @dataclass
-class Pieces:
-    """What one batch contributes: vertices by global key, and quads of keys (outward by the right hand)."""
+class Piece:
+    """What one batch of chunks gives: vertices in chunk coordinates, owned ones first, and triangles."""
 
-    keys: np.ndarray       # (V,) int64
-    points: np.ndarray     # (V, 3) float64, world units
-    quads: np.ndarray      # (Q, 4) int64 keys
-    gpu_normals: int       # crossings whose normal needed the GPU
-
-
-def _shift(a: np.ndarray, axis: int, lo: int, hi: int) -> np.ndarray:
-    idx = [slice(None)] * 4
-    idx[axis + 1] = slice(lo, a.shape[axis + 1] - hi if hi else None)
-    return a[tuple(idx)]
+    bases: np.ndarray      # (B, 3) int64: grid index of each chunk's sample (0, 0, 0)
+    owned: np.ndarray      # (B,) owned vertices of each chunk (they come first, chunk by chunk)
+    local: np.ndarray      # (V, 3) float32: position in voxels from the chunk's sample (0, 0, 0)
+    ids: np.ndarray        # (V,) uint32: (sample in the batch * 4 + sheet), | FLAG if the next chunks use it
+    colours: np.ndarray    # (owned, 4) uint8
+    triangles: np.ndarray  # (T, 3) int64 in the batch's numbering: foreign vertices come after the owned ones
+    tiny: np.ndarray       # indices of triangles the GPU found tiny (for the exact test)
 
 
-def contour(batch: Batch, origin: np.ndarray, voxel: float, cells: tuple[int, int, int], distance,
-            gradient) -> Pieces:
-    """Vertices and quads of one batch of chunks; ``distance(points)`` and ``gradient(points) -> (d, g)``
-    evaluate the field on the GPU."""
-    d = batch.d
-    exact = np.repeat(np.repeat(np.repeat(batch.exact, 4, 1), 4, 2), 4, 3)
-    inside = d < 0
-    nb = len(d)
-    # the sign case of every cell (its 8 corners), for cells 0 .. SIDE - 2 of each chunk
-    code = np.zeros((nb, _NC, _NC, _NC), np.uint8)
-    for c in range(8):
-        cx, cy, cz = c & 1, (c >> 1) & 1, (c >> 2) & 1
-        code |= inside[:, cx:cx + _NC, cy:cy + _NC, cz:cz + _NC].astype(np.uint8) << c
-
-    crossings = []  # per axis: (b, i, j, k) of the edge's lower end, t, outward sign
-    for axis in range(3):
-        a0 = _shift(inside, axis, 0, 1)
-        a1 = _shift(inside, axis, 1, 0)
-        b, i, j, k = np.nonzero(a0 != a1)
-        lo = np.stack([i, j, k], axis=1)
-        hi = lo.copy()
-        hi[:, axis] += 1
-        d0 = d[b, lo[:, 0], lo[:, 1], lo[:, 2]]
-        d1 = d[b, hi[:, 0], hi[:, 1], hi[:, 2]]
-        t = np.clip(d0 / (d0 - d1), 0.0, 1.0)
-        crossings.append((b, lo, hi, t, inside[b, lo[:, 0], lo[:, 1], lo[:, 2]]))
-
-    # crossing points and normals, all axes together so the GPU gets few, large dispatches
-    b_all = np.concatenate([c[0] for c in crossings])
-    lo_all = np.concatenate([c[1] for c in crossings])
-    hi_all = np.concatenate([c[2] for c in crossings])
-    t_all = np.concatenate([c[3] for c in crossings])
-    dirs = np.concatenate([np.broadcast_to(np.eye(3)[a], (len(c[0]), 3)) for a, c in enumerate(crossings)])
-    p = origin + voxel * (batch.bases[b_all] + lo_all + t_all[:, None] * dirs)
-    g0, s0 = _grid_gradient(d, exact, b_all, lo_all, voxel)
-    g1, s1 = _grid_gradient(d, exact, b_all, hi_all, voxel)
-    g = g0 * (1 - t_all[:, None]) + g1 * t_all[:, None]
-    rough = ~(s0 & s1)
-    gpu = 0
-    if rough.any():
-        # Near a crease the field is not linear along the edge and the interpolated point can miss
-        # the surface. The GPU gives the field there; where it is off the surface, bisect the edge.
-        r = np.nonzero(rough)[0]
-        dr, gr = gradient(p[r])
-        gpu += 4 * len(r)
-        off = np.abs(dr) > ON_SURFACE * voxel
-        if off.any():
-            o = r[off]
-            start_pt = origin + voxel * (batch.bases[b_all[o]] + lo_all[o])
-            t_o = _bisect(distance, start_pt, voxel * dirs[o], d[b_all[o], lo_all[o, 0], lo_all[o, 1], lo_all[o, 2]],
-                          d[b_all[o], hi_all[o, 0], hi_all[o, 1], hi_all[o, 2]])
-            p[o] = start_pt + voxel * t_o[:, None] * dirs[o]
-            dr[off], gr[off] = gradient(p[o])
-            gpu += len(o) * (BISECTIONS + 4)
-        length = np.linalg.norm(gr, axis=1, keepdims=True)
-        ok = length[:, 0] > 0.5
-        p[r[ok]] -= dr[ok, None] * gr[ok] / length[ok] ** 2  # the last bit of the way onto the surface
-        g[r] = gr
-    n = np.linalg.norm(g, axis=1, keepdims=True)
-    bad = n[:, 0] < 1e-12
-    g = g / np.where(bad[:, None], 1.0, n)
-    g[bad] = dirs[bad]
-    splits = np.cumsum([len(c[0]) for c in crossings])[:-1]
-    pts = np.split(p, splits)
-    nrm = np.split(g, splits)
-
-    # each crossing joins the QEF of the sheet it belongs to in each of the four cells around its edge
-    ckey, cpt, cn = [], [], []
-    for axis, (b, lo, _, _, _) in enumerate(crossings):
-        oa, ob = [x for x in range(3) if x != axis]
-        for u in (0, 1):
-            for v in (0, 1):
-                cell = lo.copy()
-                cell[:, oa] -= u
-                cell[:, ob] -= v
-                ok = np.all((cell >= 0) & (cell < _NC), axis=1)
-                cc = cell[ok]
-                bb = b[ok]
-                sheet = SHEET[code[bb, cc[:, 0], cc[:, 1], cc[:, 2]], 4 * axis + u + 2 * v].astype(np.int64)
-                ckey.append(((((bb * _NC + cc[:, 0]) * _NC + cc[:, 1]) * _NC + cc[:, 2]) * 4) + sheet)
-                cpt.append(pts[axis][ok])
-                cn.append(nrm[axis][ok])
-    ckey = np.concatenate(ckey)
-    cpt = np.concatenate(cpt)
-    cn = np.concatenate(cn)
-    vkey, inv = np.unique(ckey, return_inverse=True)
-    nv = len(vkey)
-    count = np.bincount(inv, minlength=nv).astype(np.float64)
-    mass = np.stack([np.bincount(inv, cpt[:, a], nv) for a in range(3)], 1) / count[:, None]
-    # A^T A and A^T b of the planes n . x = n . p, taken about the mass point for conditioning
-    rel = cpt - mass[inv]
-    nb_ = np.einsum("ij,ij->i", cn, rel)
-    ata = np.empty((nv, 3, 3))
-    atb = np.empty((nv, 3))
-    for r in range(3):
-        atb[:, r] = np.bincount(inv, cn[:, r] * nb_, nv)
-        for c in range(r, 3):
-            ata[:, r, c] = ata[:, c, r] = np.bincount(inv, cn[:, r] * cn[:, c], nv)
-    # Where the normals all but agree (a plane or a gentle curve) the QEF has rank one: move the mass
-    # point along the mean normal. Only the rest (creases, corners) needs the eigen decomposition.
-    mean_n = np.stack([np.bincount(inv, cn[:, a], nv) for a in range(3)], 1) / count[:, None]
-    spread = np.linalg.norm(mean_n, axis=1)
-    flat = spread > FLAT
-    nhat = mean_n[flat] / spread[flat, None]
-    x = mass.copy()
-    x[flat] += nhat * (np.einsum("ij,ij->i", nhat, atb[flat]) / count[flat])[:, None]
-    sharp = np.nonzero(~flat)[0]
-    if len(sharp):
-        w, q = np.linalg.eigh(ata[sharp])
-        keep = w > EIGEN_CUT * w[:, -1:]
-        winv = np.where(keep, 1.0 / np.where(keep, w, 1.0), 0.0)
-        x[sharp] += np.einsum("nij,nj->ni", q, winv * np.einsum("nji,nj->ni", q, atb[sharp]))
-    # the vertex stays in its cell
-    sheet = vkey & 3
-    flat = vkey >> 2
-    cz = flat % _NC
-    cy = (flat // _NC) % _NC
-    cx = (flat // (_NC * _NC)) % _NC
-    vb = flat // (_NC ** 3)
-    cell = np.stack([cx, cy, cz], 1)
-    cell_lo = origin + voxel * (batch.bases[vb] + cell)
-    # A crease that passes just outside the cell puts the planes' meeting point just outside too; keep it
-    # there (clamping would cut the crease), within a margin, so no vertex strays into a far cell.
-    x = np.clip(x, cell_lo - MARGIN * voxel, cell_lo + (1 + MARGIN) * voxel)
-    gcell = batch.bases[vb] + cell + 1  # global, shifted so the overlap before cell 0 stays positive
-    ny, nz = cells[1] + 3, cells[2] + 3
-    gkey = ((gcell[:, 0] * ny + gcell[:, 1]) * nz + gcell[:, 2]) * 4 + sheet
-
-    # quads: the edges this chunk owns (lower end in 1 .. SIDE - 2 on every axis)
-    lookup_local = vkey
-    quads = []
-    for axis, (b, lo, _, _, inside0) in enumerate(crossings):
-        own = np.all((lo >= 1) & (lo <= SIDE - 2), axis=1)
-        b, lo, inside0 = b[own], lo[own], inside0[own]
-        oa, ob = [x_ for x_ in range(3) if x_ != axis]
-        corners = []
-        for u, v in ((1, 1), (0, 1), (0, 0), (1, 0)):  # counter-clockwise in the (oa, ob) plane
-            cell = lo.copy()
-            cell[:, oa] -= u
-            cell[:, ob] -= v
-            sheet = SHEET[code[b, cell[:, 0], cell[:, 1], cell[:, 2]], 4 * axis + u + 2 * v].astype(np.int64)
-            corners.append(((((b * _NC + cell[:, 0]) * _NC + cell[:, 1]) * _NC + cell[:, 2]) * 4) + sheet)
-        qk = np.stack(corners, 1)
-        # the loop's normal is +axis for x and z, -axis for y (oa x ob); outward is +axis where the lower end is inside
-        flip = inside0 != (axis != 1)
-        qk[flip] = qk[flip][:, ::-1]
-        quads.append(qk)
-    qk = np.concatenate(quads)
-    qg = gkey[np.searchsorted(lookup_local, qk)]
-    return Pieces(gkey, x, qg, gpu)
+def _sheet_words() -> np.ndarray:
+    """Per sign case: the sheet of each edge in 2 bits, the number of sheets in bits 24..26."""
+    words = np.zeros(256, np.uint32)
+    for e in range(12):
+        words |= (np.maximum(SHEET[:, e], 0).astype(np.uint32) << np.uint32(2 * e))
+    return words | (SHEETS.astype(np.uint32) << np.uint32(24))
 
 
-def _bisect(distance, p0: np.ndarray, step: np.ndarray, d0: np.ndarray, d1: np.ndarray):
-    """Root of the field on the segments p0 + t * step (t in [0, 1], d0 and d1 of opposite signs):
-    ``BISECTIONS`` halvings, then linear interpolation in the last bracket."""
-    a = np.zeros(len(p0))
-    b = np.ones(len(p0))
-    fa = d0.astype(np.float64)
-    fb = d1.astype(np.float64)
-    for _ in range(BISECTIONS):
-        m = (a + b) / 2
-        fm = distance(p0 + m[:, None] * step).astype(np.float64)
-        left = (fm < 0) == (fa < 0)  # the root is in [m, b]
-        a = np.where(left, m, a)
-        fa = np.where(left, fm, fa)
-        b = np.where(left, b, m)
-        fb = np.where(left, fb, fm)
-    return a + (b - a) * np.clip(fa / np.where(fa != fb, fa - fb, 1.0), 0.0, 1.0)
+def box_distance(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Signed distance to an axis-aligned box (world units)."""
+    c, e = (lo + hi) / 2, (hi - lo) / 2
+    q = np.abs(points - c) - e
+    return np.linalg.norm(np.maximum(q, 0.0), axis=-1) + np.minimum(q.max(axis=-1), 0.0)
 
 
-def _grid_gradient(d: np.ndarray, exact: np.ndarray, b: np.ndarray, p: np.ndarray, voxel: float):
-    """Central-difference gradient at grid points, and whether the field is smooth enough there to trust it."""
-    g = np.zeros((len(b), 3))
-    smooth = np.ones(len(b), bool)
-    interior = np.all((p >= 1) & (p <= SIDE - 2), axis=1)
-    smooth &= interior
-    q = np.clip(p, 1, SIDE - 2)
-    c = d[b, q[:, 0], q[:, 1], q[:, 2]]
-    for axis in range(3):
-        e = np.zeros(3, int)
-        e[axis] = 1
-        fp = d[b, q[:, 0] + e[0], q[:, 1] + e[1], q[:, 2] + e[2]]
-        fm = d[b, q[:, 0] - e[0], q[:, 1] - e[1], q[:, 2] - e[2]]
-        g[:, axis] = (fp - fm) / (2 * voxel)
-        smooth &= np.abs(fp + fm - 2 * c) <= SMOOTH * voxel
-        smooth &= exact[b, q[:, 0] + e[0], q[:, 1] + e[1], q[:, 2] + e[2]]
-        smooth &= exact[b, q[:, 0] - e[0], q[:, 1] - e[1], q[:, 2] - e[2]]
-    return g, smooth
+@functools.cache
+def _shader() -> tuple[dict[str, int], dict[str, tuple[set[str], set[str]]]]:
+    """mesh.wgsl's bindings (name: number), and each function's words and calls."""
+    src = re.sub(r"//[^\n]*", "", shaders.source("mesh.wgsl"))
+    bindings = {name: int(b) for b, name in re.findall(r"@binding\((\d+)\)\s*var(?:<[^>]*>)?\s+(\w+)", src)}
+    bodies = {}
+    for m in re.finditer(r"\bfn\s+(\w+)\s*\(", src):
+        start = src.index("{", m.end())
+        depth = 0
+        for end in range(start, len(src)):
+            depth += {"{": 1, "}": -1}.get(src[end], 0)
+            if depth == 0:
+                break
+        text = src[start:end]
+        bodies[m.group(1)] = (set(re.findall(r"(?<![.\w])\w+", text)),
+                              set(re.findall(r"(?<![.\w])(\w+)\s*\(", text)))
+    return bindings, bodies
+
+
+@functools.cache
+def _uses(entry: str) -> tuple[str, ...]:
+    """The globals with a binding that entry point ``entry`` uses, through the functions it calls: its
+    automatic layout has exactly these."""
+    bindings, bodies = _shader()
+    used, seen, todo = set(), set(), [entry]
+    while todo:
+        fn = todo.pop()
+        if fn not in seen:
+            seen.add(fn)
+            words, calls = bodies[fn]
+            used |= words & bindings.keys()
+            todo += [c for c in calls if c in bodies]
+    return tuple(sorted(used))
+
+
+@functools.cache
+def _pipeline(device, entry: str):
+    return device.create_compute_pipeline(layout="auto", compute={
+        "module": shaders.module(device, "mesh.wgsl"), "entry_point": entry, "constants": {"SIDE": SIDE}})
+
+
+def _groups(n: int) -> tuple[int, int]:
+    """A 2D dispatch of at least ``n`` workgroups (the shaders flatten it as x + y * width)."""
+    gx = max(1, min(n, 65535))
+    return gx, -(-n // gx)
+
+
+class Contour:
+    """The surface of one scene on one grid, a batch of chunks at a time; the scene must already be uploaded."""
+
+    def __init__(self, evaluator: FieldEvaluator, grid: Grid):
+        self.ev = evaluator
+        self.dev = evaluator.device
+        self.grid = grid
+        self.counts = np.array([-(-(n + 1) // CELLS) for n in grid.cells])  # chunks per axis (n + 1 points)
+        self.params = self.dev.create_buffer(size=PARAM_BYTES, usage=_S.UNIFORM | _S.COPY_DST)
+        self._head = np.zeros(PARAM_BYTES // 4, np.uint32)  # MeshParams
+        head = self._head.view(np.float32)
+        head[0:3] = grid.origin
+        head[3] = grid.voxel
+        if grid.crop is not None:
+            head[4:7], head[8:11] = grid.crop
+            self._head[7] = 1
+        self._head[12:15] = grid.cells
+        self._head[20:20 + 256] = _sheet_words()
+        self._buffers: dict[str, wgpu.GPUBuffer] = {}
+        self._staging: wgpu.GPUBuffer | None = None
+
+    def active_chunks(self) -> np.ndarray:
+        """Grid bases (C, 3) of the chunks that may hold surface."""
+        g, h = self.grid, self.grid.voxel
+        idx = np.stack(np.meshgrid(*[np.arange(n) for n in self.counts], indexing="ij"), -1).reshape(-1, 3)
+        bases = idx * CELLS - 2
+        centres = g.origin + h * (bases + (SIDE - 1) / 2)
+        d = self.ev.distances(None, centres)
+        if g.crop is not None:
+            d = np.maximum(d, box_distance(centres, *g.crop))
+        reach = h * (SIDE - 1) / 2 * math.sqrt(3) + h
+        return bases[np.abs(d) <= reach]
+
+    def samples(self, bases: np.ndarray) -> np.ndarray:
+        """The field the contouring reads on chunks ``bases`` (B, SIDE, SIDE, SIDE), float32: exact within two
+        voxels of the surface, elsewhere of the right sign (for the tests)."""
+        bases = np.asarray(bases, np.int64).reshape(-1, 3)
+        self._write_params(bases)
+        passes, clear = self._sampling(len(bases))
+        d, = self._submit(passes, [("samples", len(bases) * SIDE ** 3 * 4)], clear)
+        return d.view(np.float32).reshape(-1, SIDE, SIDE, SIDE)
+
+    def run(self, bases: np.ndarray) -> Piece:
+        """Contour the chunks ``bases`` (at most ``BATCH``)."""
+        nb = len(bases)
+        bricks = nb * (SIDE // 4) ** 3
+        self._write_params(bases)
+        self._buffer("tallies", bricks * 20)
+        self._buffer("slot", nb * SIDE ** 3 * 4)
+        passes, clear = self._sampling(nb)
+        counts, = self._submit([*passes, ("count_bricks", None)], [("tallies", bricks * 20)],
+                               [*clear, ("tallies", 0, bricks * 20)])
+        counts = counts.reshape(bricks, 5).astype(np.int64)  # per brick: edges, owned, foreign, quads, points
+        edges, owned, foreign, quads, points = counts.sum(axis=0).tolist()
+        per_chunk = counts[:, 1].reshape(nb, -1).sum(axis=1)
+        if points == 0:
+            return Piece(bases, per_chunk, np.empty((0, 3), np.float32), np.empty(0, np.uint32),
+                         np.empty((0, 4), np.uint8), np.empty((0, 3), np.int64), np.empty(0, np.int64))
+        starts = np.cumsum(counts, axis=0) - counts  # each brick's first edge, vertex, quad, point
+        starts[:, 2] += owned  # foreign vertices are numbered after the owned ones
+        self.dev.queue.write_buffer(self._buffers["tallies"], 0, starts.astype(np.uint32))
+        self._write_params(bases, points, owned)
+        nv = owned + foreign
+        for name, size in (("act_point", points * 4), ("act_info", points * 16), ("crossings", edges * 32),
+                           ("rough", edges * 8), ("off_surface", edges * 8), ("vertices", nv * 16),
+                           ("colours", owned * 4), ("triangles", quads * 24), ("bent", quads * 8)):
+            self._buffer(name, size)
+        verts, colours, tris = self._submit(
+            [("list_bricks", None), ("find_crossings", points), ("refine_crossings", None),
+             ("bisect_crossings", None), ("place_vertices", points), ("paint_vertices", owned),
+             ("make_quads", points), ("split_bent", None)],
+            [("vertices", nv * 16), ("colours", owned * 4), ("triangles", quads * 24)],
+            [("counters", 4 * _FIRST_MESH_LIST, 64 - 4 * _FIRST_MESH_LIST)])
+        verts = verts.reshape(nv, 4)
+        tris = tris.reshape(quads, 6).copy()
+        tiny = np.flatnonzero(tris[:, 0] & FLAG)
+        tris[:, 0] &= ~np.uint32(FLAG)
+        return Piece(bases, per_chunk, verts[:, :3].view(np.float32), verts[:, 3].copy(),
+                     colours.view(np.uint8).reshape(owned, 4), tris.reshape(-1, 3).astype(np.int64),
+                     np.concatenate([2 * tiny, 2 * tiny + 1]))
+
+    # -- the GPU --------------------------------------------------------------------------------------
+    def _buffer(self, name: str, size: int, usage: int = 0) -> wgpu.GPUBuffer:
+        """The buffer bound to ``name``, at least ``size`` bytes (grown by powers of two)."""
+        buf = self._buffers.get(name)
+        if buf is None or buf.size < size:
+            size = 1 << (max(size, 256) - 1).bit_length()
+            usage |= _S.STORAGE | _S.COPY_SRC | _S.COPY_DST
+            buf = self._buffers[name] = self.dev.create_buffer(size=size, usage=usage)
+        return buf
+
+    def _write_params(self, bases: np.ndarray, points: int = 0, owned: int = 0) -> None:
+        self._head[11], self._head[15], self._head[16] = len(bases), points, owned
+        self._head[20 + 256:].view(np.int32).reshape(256, 4)[:len(bases), :3] = bases
+        self.dev.queue.write_buffer(self.params, 0, self._head)
+
+    def _sampling(self, nb: int) -> tuple[list[tuple[str, int | None]], list[tuple[str, int, int]]]:
+        """The passes that sample ``nb`` chunks, and what they need zeroed first (the samples start outside)."""
+        blocks = nb * (SIDE // 8) ** 3
+        for name, size in (("samples", nb * SIDE ** 3 * 4), ("counters", 64), ("near_blocks", blocks * 4),
+                           ("near_bricks", blocks * 32), ("near_octants", blocks * 256)):
+            self._buffer(name, size)
+        passes = [("sample_blocks", blocks), ("sample_bricks", None), ("sample_octants", None),
+                  ("sample_points", None)]
+        return passes, [("counters", 0, 64), ("samples", 0, nb * SIDE ** 3 * 4)]
+
+    def _bind(self, entry: str):
+        pipeline = _pipeline(self.dev, entry)
+        scene = {e["binding"]: e for e in self.ev.scene.entries()}
+        bindings = _shader()[0]
+        entries = []
+        for name in _uses(entry):
+            if bindings[name] in scene:
+                entries.append(scene[bindings[name]])
+            else:
+                buf = self.params if name == "mp" else self._buffers[name]
+                resource = {"buffer": buf, "offset": 0, "size": buf.size}
+                entries.append({"binding": bindings[name], "resource": resource})
+        return pipeline, self.dev.create_bind_group(layout=pipeline.get_bind_group_layout(0), entries=entries)
+
+    def _submit(self, passes: list[tuple[str, int | None]], reads: list[tuple[str, int]],
+                clear: list[tuple[str, int, int]] = ()) -> list[np.ndarray]:
+        """Zero the (buffer, offset, nbytes) of ``clear``, run the entry points in order, each over ``n``
+        invocations or over its work list, then read back the first ``nbytes`` of each (buffer, nbytes) of
+        ``reads``, as uint32 arrays."""
+        dev = self.dev
+        args = self._buffer("dispatch_args", 64, _S.INDIRECT)
+        enc = dev.create_command_encoder()
+        for name, offset, size in clear:
+            enc.clear_buffer(self._buffers[name], offset, size)
+        cp = enc.begin_compute_pass()
+        for entry, n in passes:
+            if entry in _LISTED:
+                cp.set_pipeline(_pipeline(dev, "plan_dispatch"))
+                cp.set_bind_group(0, self._bind("plan_dispatch")[1])
+                cp.dispatch_workgroups(1, 1, 1)
+            pipeline, bind = self._bind(entry)
+            cp.set_pipeline(pipeline)
+            cp.set_bind_group(0, bind)
+            if entry in _LISTED:
+                cp.dispatch_workgroups_indirect(args, 12 * _LISTED[entry])
+            else:
+                cp.dispatch_workgroups(*_groups(-(-n // WORKGROUP)), 1)
+        cp.end()
+        total = max(sum(n for _, n in reads), 16)
+        if self._staging is None or self._staging.size < total:
+            self._staging = dev.create_buffer(size=1 << (total - 1).bit_length(), usage=_S.MAP_READ | _S.COPY_DST)
+        at = 0
+        for name, n in reads:
+            if n:
+                enc.copy_buffer_to_buffer(self._buffers[name], 0, self._staging, at, n)
+            at += n
+        dev.queue.submit([enc.finish()])
+        self._staging.map_sync(wgpu.MapMode.READ, 0, total)
+        data = np.frombuffer(self._staging.read_mapped(0, total), np.uint32)
+        self._staging.unmap()
+        out, at = [], 0
+        for _, n in reads:
+            out.append(data[at // 4:(at + n) // 4])
+            at += n
+        return out
