@@ -158,6 +158,14 @@ fn from_slot(s: Slot) -> Sample {
     return Sample(s.d, vec3f(rg, b), s.id, i32(s.b_flags >> 16u));
 }
 
+// Run `*run` of the cell lists as (first instruction, end), from `resume` on if a skip jumped past its
+// start; advances `*run`.
+fn next_run(run: ptr<function, u32>, resume: u32) -> vec2u {
+    let at = scene_info.runs_at + 2u * *run;
+    *run += 1u;
+    return vec2u(max(cells[at], resume), cells[at + 1u]);
+}
+
 // The stacks live at module scope, so they are zero-initialised once per invocation rather than at every
 // call (on lavapipe that was a large part of a step's cost); every slot is written before it is read.
 var<private> stack_slots: array<Slot, STACK>;
@@ -174,14 +182,13 @@ fn scene_sample(p: vec3f) -> Sample {
     var end: u32 = 0u;
     var resume: u32 = 0u;
     loop {
-        if (i >= end) {  // the next run of the cell's list, from `resume` on if a skip jumped past this one
+        if (i >= end) {
             if (run >= cell.end) {
                 break;
             }
-            let at = scene_info.runs_at + 2u * run;
-            i = max(cells[at], resume);
-            end = cells[at + 1u];
-            run++;
+            let r = next_run(&run, resume);
+            i = r.x;
+            end = r.y;
             bound = FAR;
             continue;
         }
@@ -232,14 +239,13 @@ fn scene_distance(p: vec3f) -> f32 {
     var end: u32 = 0u;
     var resume: u32 = 0u;
     loop {
-        if (i >= end) {  // the next run of the cell's list, from `resume` on if a skip jumped past this one
+        if (i >= end) {
             if (run >= cell.end) {
                 break;
             }
-            let at = scene_info.runs_at + 2u * run;
-            i = max(cells[at], resume);
-            end = cells[at + 1u];
-            run++;
+            let r = next_run(&run, resume);
+            i = r.x;
+            end = r.y;
             bound = FAR;
             continue;
         }
