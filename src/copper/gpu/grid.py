@@ -34,9 +34,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from ..sdf.operators import FAR
 from .program import OP_CODES, STACK, Program
 
-FAR = 1e10  # wgsl/operators.wgsl
 EXACT_WITHIN = 1.0  # world units: the margin is at least this (wgsl/render.wgsl's SHADOW_REACH needs it)
 CELLS_PER_PRIMITIVE = 16  # the grid's budget of cells for each primitive ...
 MAX_CELLS = 1 << 18  # ... up to this many (4 MB of headers)
@@ -54,7 +54,6 @@ class Grid:
     dims: tuple[int, int, int]
     origin: np.ndarray
     cell: np.ndarray  # the edge lengths of a cell
-    runs: int  # how many runs the cells list in all
 
     @property
     def cells(self) -> int:
@@ -64,7 +63,7 @@ class Grid:
 def whole(count: int) -> Grid:
     """One cell, one run over all ``count`` instructions, no cap: the unpruned fold."""
     words = np.array([0, 1, np.float32(FAR).view(np.uint32), 0, 0, count], dtype=np.uint32)
-    return Grid(words, (1, 1, 1), np.zeros(3), np.ones(3), 1)
+    return Grid(words, (1, 1, 1), np.zeros(3), np.ones(3))
 
 
 def layout(lo: np.ndarray, hi: np.ndarray, primitives: int) -> tuple[np.ndarray, np.ndarray]:
@@ -175,4 +174,4 @@ def build(program: Program) -> Grid:
     head[:, 2] = clear.astype(np.float32).view(np.uint32)
     table = words[4 * n_cells:].reshape(-1, 2)
     table[:, 0], table[:, 1] = run_start[at], ends
-    return Grid(words, tuple(int(d) for d in dims), lo, cell, len(at))
+    return Grid(words, tuple(int(d) for d in dims), lo, cell)

@@ -188,7 +188,8 @@ class _Tree:
             e = np.einsum("nij,nj->ni", np.abs(a), half)
             self.lo[prims], self.hi[prims] = c - e, c + e
         # groups, deepest first, folding their children's boxes as the fold folds their fields (the rules of
-        # copper.sdf.bounds: the hull of the unions grown by their largest k); plain floats, since most groups are small and numpy's overhead would dominate
+        # copper.sdf.bounds: the hull of the unions grown by their largest k); plain floats, since most
+        # groups are small and numpy's overhead would dominate
         lo, hi = self.lo.tolist(), self.hi.tolist()
         for g in sorted(self.children, key=lambda i: -self.depth[i]):
             lo[g], hi[g] = self._fold_boxes(self.children[g], lo, hi)
@@ -334,8 +335,8 @@ def _items(tree: _Tree, spans: list[tuple[int, int, int]]) -> Items:
     start, end, idx = (np.array(col, dtype=np.int64) for col in zip(*spans)) if spans else (np.zeros(0, np.int64),) * 3
     item_of = np.full(len(tree.nodes), -1, np.int64)
     item_of[idx] = np.arange(len(idx))
-    parent = item_of[np.maximum(np.array(tree.parent, np.int64)[idx], 0)]
-    parent[np.array(tree.parent, np.int64)[idx] < 0] = -1
+    tree_parent = np.array(tree.parent, np.int64)[idx]
+    parent = np.where(tree_parent < 0, -1, item_of[np.maximum(tree_parent, 0)])
     nodes = [tree.nodes[i] for i in idx]
     group = np.array([isinstance(nd, Group) for nd in nodes], bool)
     return Items(start, end, parent, group, tree.lo[idx], tree.hi[idx],
