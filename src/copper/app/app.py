@@ -909,13 +909,14 @@ def screenshot_run(out: str, size=(1280, 800), frames: int = 4) -> int:
     deadline = time.monotonic() + 60.0
 
     def after_draw(event=None):
+        # closing from inside the draw would leave rendercanvas a draw with no function: close after it
         count["n"] += 1
         if time.monotonic() > deadline:  # never hang a test on a window that does not draw
-            canvas.close()
+            loop.call_soon(canvas.close)
         if count["n"] == frames:
             app.capture_to = Path(out)
         elif count["n"] > frames and app.capture_to is None:
-            canvas.close()
+            loop.call_soon(canvas.close)
 
     canvas.add_event_handler(after_draw, "before_draw")
     loop.run()
