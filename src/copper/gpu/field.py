@@ -53,7 +53,8 @@ class FieldEvaluator:
     def _pipeline(self, entry: str):
         if entry not in self._pipelines:
             self._pipelines[entry] = self.device.create_compute_pipeline(layout="auto", compute={
-                "module": shaders.module(self.device, "field.wgsl"), "entry_point": entry})
+                "module": shaders.module(self.device, "field.wgsl"), "entry_point": entry,
+                "constants": self.scene.constants})
         return self._pipelines[entry]
 
     def _over_points(self, entry: str, points, outputs: dict[int, int], eps: float = 0.0) -> dict[int, np.ndarray]:

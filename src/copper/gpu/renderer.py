@@ -57,13 +57,9 @@ class Renderer:
         evaluated instead of the depth."""
         self.device = device or default_device()
         self.scene = SceneBuffers(self.device, cull=accelerate, grid=True)
-        if count:
-            code = shaders.source("render.wgsl").replace("const COUNT_EVALUATIONS: bool = false;",
-                                                         "const COUNT_EVALUATIONS: bool = true;")
-            module = self.device.create_shader_module(label="render.wgsl (counting)", code=code)
-        else:
-            module = shaders.module(self.device, "render.wgsl")
-        self.pipeline = self.device.create_compute_pipeline(layout="auto", compute={"module": module, "entry_point": "render"})
+        constants = {**self.scene.constants, "COUNT_EVALUATIONS": float(count)}
+        self.pipeline = self.device.create_compute_pipeline(layout="auto", compute={
+            "module": shaders.module(self.device, "render.wgsl"), "entry_point": "render", "constants": constants})
         self.counting = count
         self.params = self.device.create_buffer(size=PARAMS_BYTES, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
         self.size: tuple[int, int] = (0, 0)

@@ -27,6 +27,8 @@ class SceneBuffers:
         self.device = device
         self.cull = cull
         self.use_grid = grid and cull
+        # the BVH (and its HINTs) serves only culling without the grid: elsewhere the encoding is flat
+        self.flat = self.use_grid or not cull
         self.info = device.create_buffer(size=INFO_BYTES, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
         self.insts: wgpu.GPUBuffer | None = None
         self.grid: wgpu.GPUBuffer | None = None
@@ -51,7 +53,7 @@ class SceneBuffers:
         key = (id(scene), revision(), frozenset(selected))
         if self.program is not None and key == self._key:
             return self.program
-        program = encode(scene, selected, flat=self.use_grid)
+        program = encode(scene, selected, flat=self.flat)
         cells = world_grid.build(program) if self.use_grid else world_grid.whole(program.count)
         self._key = key
         self.insts = self._reserve(self.insts, program.count * INST_FLOATS * 4, wgpu.BufferUsage.STORAGE)
@@ -68,6 +70,11 @@ class SceneBuffers:
         queue.write_buffer(self.info, 0, info)
         self.program, self.cells = program, cells
         return program
+
+    @property
+    def constants(self) -> dict[str, float]:
+        """The pipeline-overridable constants of ``scene.wgsl`` for this encoding."""
+        return {"HINTS": 0.0 if self.flat else 1.0}
 
     def entries(self) -> list[dict]:
         return [

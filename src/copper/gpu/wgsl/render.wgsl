@@ -10,7 +10,7 @@ const FLOOR_Y: f32 = -1.0;
 const FLOOR_ID: i32 = 0;
 const AMBIENT: f32 = 0.2;
 const SHININESS: f32 = 32.0;
-const COUNT_EVALUATIONS: bool = false;  // true in the benchmark's counting build: depth = evaluations
+override COUNT_EVALUATIONS: bool = false;  // true in the benchmark's counting build: depth = evaluations
 
 struct RenderParams {
     eye: vec4f,          // xyz eye; w: tan(fov / 2)

@@ -16,6 +16,9 @@ const CODE_PUSH: i32 = 16;   // open a group: a new empty running result
 const CODE_POP: i32 = 17;    // close it: fold it into the one below with op and k
 const CODE_HINT: i32 = 18;   // points inside the parts of a hard-union level: see hint_bound()
 const STACK: i32 = 16;       // copper.gpu.program.STACK
+// False where the instructions hold no HINT (a flat encoding, as the world grid's): the compiler then
+// drops hint_bound() from the loop.
+override HINTS: bool = true;
 
 struct Inst {
     m0: vec4f,        // rows of the world-to-local affine map: local = (dot(m0.xyz, p) + m0.w, ...)
@@ -171,7 +174,7 @@ fn next_run(run: ptr<function, u32>, resume: u32) -> vec2u {
 var<private> stack_slots: array<Slot, STACK>;
 var<private> stack_d: array<f32, STACK>;
 
-// Distance, colour and id of the scene at world point p.
+// Distance, colour and id of the scene at world point p: scene_distance() with samples for floats.
 fn scene_sample(p: vec3f) -> Sample {
     var sp: i32 = 0;
     var acc = empty_sample();   // the top of the stack, kept unpacked
@@ -194,33 +197,38 @@ fn scene_sample(p: vec3f) -> Sample {
         }
         let code = insts[i].code;
         let k = insts[i].color_k.w;
-        if (code.x == CODE_HINT) {
+        if (HINTS && code.x == CODE_HINT) {
             bound = hint_bound(i, p);
-        } else if (code.x == CODE_PUSH) {
-            if (skip(i, code.y, k, p, acc.d, bound)) {
+            i++;
+            continue;
+        }
+        let is_push = code.x == CODE_PUSH;
+        let is_pop = code.x == CODE_POP;
+        let skipped = !is_pop && skip(i, code.y, k, p, acc.d, bound);
+        var s1 = acc;
+        var s2 = empty_sample();
+        if (is_pop) {
+            sp = max(sp - 1, 0);
+            s1 = from_slot(stack_slots[sp]);
+            s2 = acc;
+        } else if (!is_push && !skipped) {
+            s2 = Sample(inst_distance(i, code.x, p), insts[i].color_k.rgb, code.z, code.w & 255);
+        }
+        let folded = fold(s1, s2, code.y, k);
+        if (!keeps_bound(code, k) || (is_push && !skipped)) {
+            bound = FAR;
+        }
+        if (is_push) {
+            if (skipped) {
                 i = u32(code.w >> 8u);
                 resume = i;
-                if (!keeps_bound(code, k)) {
-                    bound = FAR;
-                }
                 continue;
             }
             stack_slots[sp] = to_slot(acc);
             sp = min(sp + 1, STACK - 1);
             acc = empty_sample();
-            bound = FAR;
-        } else if (code.x == CODE_POP) {
-            sp = max(sp - 1, 0);
-            acc = fold(from_slot(stack_slots[sp]), acc, code.y, k);
-            bound = FAR;
-        } else {
-            if (!skip(i, code.y, k, p, acc.d, bound)) {
-                let b = Sample(inst_distance(i, code.x, p), insts[i].color_k.rgb, code.z, code.w & 255);
-                acc = fold(acc, b, code.y, k);
-            }
-            if (!keeps_bound(code, k)) {
-                bound = FAR;
-            }
+        } else if (!skipped) {
+            acc = folded;
         }
         i++;
     }
@@ -228,7 +236,9 @@ fn scene_sample(p: vec3f) -> Sample {
     return acc;
 }
 
-// The distance alone: what marching and shadows need, with a stack of floats only.
+// The distance alone: what marching and shadows need, with a stack of floats only. Every kind of
+// instruction goes through one body with one fold: where a driver runs both sides of a branch with lanes
+// masked off (lavapipe does), a step then costs one pass over it rather than one per kind.
 fn scene_distance(p: vec3f) -> f32 {
     var sp: i32 = 0;
     var acc = FAR;   // the top of the stack, kept in a register
@@ -251,32 +261,39 @@ fn scene_distance(p: vec3f) -> f32 {
         }
         let code = insts[i].code;
         let k = insts[i].color_k.w;
-        if (code.x == CODE_HINT) {
+        if (HINTS && code.x == CODE_HINT) {
             bound = hint_bound(i, p);
-        } else if (code.x == CODE_PUSH) {
-            if (skip(i, code.y, k, p, acc, bound)) {
+            i++;
+            continue;
+        }
+        let is_push = code.x == CODE_PUSH;
+        let is_pop = code.x == CODE_POP;
+        let skipped = !is_pop && skip(i, code.y, k, p, acc, bound);
+        // a POP folds the group's result (acc) into the one below it; a primitive folds itself into acc
+        var d1 = acc;
+        var d2 = FAR;
+        if (is_pop) {
+            sp = max(sp - 1, 0);
+            d1 = stack_d[sp];
+            d2 = acc;
+        } else if (!is_push && !skipped) {
+            d2 = inst_distance(i, code.x, p);
+        }
+        let folded = fold_distance(d1, d2, code.y, k);
+        if (!keeps_bound(code, k) || (is_push && !skipped)) {
+            bound = FAR;
+        }
+        if (is_push) {
+            if (skipped) {
                 i = u32(code.w >> 8u);
                 resume = i;
-                if (!keeps_bound(code, k)) {
-                    bound = FAR;
-                }
                 continue;
             }
             stack_d[sp] = acc;
             sp = min(sp + 1, STACK - 1);
             acc = FAR;
-            bound = FAR;
-        } else if (code.x == CODE_POP) {
-            sp = max(sp - 1, 0);
-            acc = fold_distance(stack_d[sp], acc, code.y, k);
-            bound = FAR;
-        } else {
-            if (!skip(i, code.y, k, p, acc, bound)) {
-                acc = fold_distance(acc, inst_distance(i, code.x, p), code.y, k);
-            }
-            if (!keeps_bound(code, k)) {
-                bound = FAR;
-            }
+        } else if (!skipped) {
+            acc = folded;
         }
         i++;
     }
