@@ -44,6 +44,7 @@ MAX_DIM = 4096
 SMOOTH_REACH = 1.25  # a smooth op of radius k reaches k beyond its box, and lowers the value by k / 4
 INTERSECT = OP_CODES["intersect"]
 STACK_LEVELS = STACK + 1  # nesting is at most this deep
+SEARCH_LONG_RUNS = 16  # runs longer than one instruction are searched for while fewer than 1 in this many
 
 
 @dataclass
@@ -76,8 +77,84 @@ def layout(lo: np.ndarray, hi: np.ndarray, primitives: int) -> tuple[np.ndarray,
     return dims, extent / dims
 
 
+def _exclusive_sum(counts: np.ndarray) -> np.ndarray:
+    """Where each of consecutive runs of ``counts`` entries begins."""
+    return np.cumsum(counts) - counts
+
+
+def _block_keys(first: np.ndarray, span: np.ndarray, dims: np.ndarray, width: int, offset: np.ndarray,
+                dtype) -> np.ndarray:
+    """``cell * width + offset`` for every cell of each block (corner cell ``first``, ``span`` cells along
+    each axis: both (m, 3); ``offset`` (m,)), concatenated block by block with z fastest.
+
+    Nested expansions, x-slabs, then their y-rows, then the rows' z-cells: each repeats a value of the
+    level above and adds a running index times a stride, so the cost is a few passes over the output
+    whatever the blocks' shapes (no loop over shapes or blocks). Only the output is in ``dtype``: in 32
+    bits, a row's value and the running index may each wrap around, their sum is still right."""
+    sx, sy, sz = span[:, 0], span[:, 1], span[:, 2]
+    stride_z = width
+    stride_y = int(dims[2]) * stride_z
+    stride_x = int(dims[1]) * stride_y
+    base = first[:, 0] * stride_x + first[:, 1] * stride_y + first[:, 2] * stride_z + offset
+    # entry j of a level, within a parent whose entries begin at o: the parent's value + (j - o) * stride
+    slab = np.repeat(base - _exclusive_sum(sx) * stride_x, sx) + np.arange(int(sx.sum())) * stride_x
+    sy, sz = np.repeat(sy, sx), np.repeat(sz, sx)
+    # row r of a slab whose rows begin at row o and whose keys begin at output entry p: its first key is
+    # slab + (r - o) * stride_y, and output entry e of the row is that + (e - p - (r - o) * sz) * stride_z
+    row_at, out_at = _exclusive_sum(sy), _exclusive_sum(sy * sz)
+    value = np.repeat(slab - row_at * stride_y - (out_at - row_at * sz) * stride_z, sy)
+    value += np.arange(len(value)) * np.repeat(stride_y - sz * stride_z, sy)
+    keys = np.repeat(value.astype(dtype), np.repeat(sz, sy))
+    keys += np.arange(0, len(keys) * stride_z, stride_z, dtype=dtype)
+    return keys
+
+
+def _unique_sorted(keys: np.ndarray) -> np.ndarray:
+    """The distinct values of ``keys``, ascending (np.unique without its overheads; sorts in place)."""
+    keys.sort()
+    keep = np.ones(len(keys), bool)
+    np.not_equal(keys[1:], keys[:-1], out=keep[1:])
+    return keys.take(np.flatnonzero(keep))  # (an index array: a boolean mask this irregular is slower)
+
+
+def _dilate(a: np.ndarray) -> np.ndarray:
+    """``a`` (bool, 3D) grown by one cell along every axis and diagonal (a 3x3x3 cube), an axis at a time."""
+    for axis in range(3):
+        b = a.copy()
+        lo = [slice(None)] * 3
+        hi = [slice(None)] * 3
+        lo[axis], hi[axis] = slice(1, None), slice(None, -1)
+        b[tuple(lo)] |= a[tuple(hi)]
+        b[tuple(hi)] |= a[tuple(lo)]
+        a = b
+    return a
+
+
+MAX_DILATIONS = 32  # about what scipy's distance transform costs, in dilations of a large grid
+
+
+def _cells_between(listed: np.ndarray) -> np.ndarray:
+    """For each cell, how many whole cells lie between it and the nearest listed one (chessboard distance
+    less one, 0 for listed cells and their neighbours); ``listed`` has some True and some False.
+
+    A cell k cells away is outside the first k - 1 dilations of ``listed``, so summing the cells outside
+    each dilation counts it k - 1 times. Scenes are mostly dense, so a few cheap boolean dilations cover
+    the grid; where they do not, scipy's chamfer transform (the same distances) takes over."""
+    between = np.zeros(listed.shape, np.int32)
+    reached = listed
+    for _ in range(MAX_DILATIONS):
+        reached = _dilate(reached)
+        if reached.all():
+            return between
+        between += ~reached
+    return np.maximum(ndimage.distance_transform_cdt(~listed, metric="chessboard") - 1, 0)
+
+
 def build(program: Program) -> Grid:
-    """The pruned grid of ``program`` (encoded ``flat``)."""
+    """The pruned grid of ``program`` (encoded ``flat``).
+
+    It runs on every edit (``SceneBuffers.update``), so it is array operations over the (cell, item)
+    pairs throughout: one sort to find the distinct shells of each depth, one to put all runs in order."""
     items = program.items
     if items is None or program.bounds is None or len(items) < 2:
         return whole(program.count)
@@ -88,76 +165,142 @@ def build(program: Program) -> Grid:
     n = len(items)
 
     # A group wider than a cell is opened: its children are listed one by one, inside its PUSH and POP
-    # (intersections stay whole). Items come in instruction order, so parents come before children.
-    empty = ~np.all(items.lo <= items.hi, axis=1)
+    # (intersections stay whole). Items come in instruction order, so parents come before children; the
+    # nesting is at most STACK_LEVELS deep, and once a pass changes nothing the next would not either.
+    size = items.hi - items.lo
+    empty = (size[:, 0] < 0) | (size[:, 1] < 0) | (size[:, 2] < 0)  # (lo > hi somewhere)
     intersect = items.op == INTERSECT
-    leaf = ~items.group | empty | intersect | ((items.hi - items.lo).max(axis=1) <= cell.max())
+    widest = np.maximum(np.maximum(size[:, 0], size[:, 1]), size[:, 2])
+    leaf = ~items.group | empty | intersect | (widest <= cell.max())
     top = items.parent < 0
     parent = np.maximum(items.parent, 0)
+    opens = ~leaf[parent]
     active, depth = top.copy(), np.zeros(n, np.int64)
     for _ in range(STACK_LEVELS):
-        active = top | (active[parent] & ~leaf[parent])
-        depth = np.where(top, 0, depth[parent] + 1)
+        next_active = top | (active[parent] & opens)
+        next_depth = np.where(top, 0, depth[parent] + 1)
+        if np.array_equal(next_active, active) and np.array_equal(next_depth, depth):
+            break
+        active, depth = next_active, next_depth
     listed_leaf = active & leaf & ~empty & ~intersect
 
-    # leaves: the cells their box grown by the margin and 1.25 k reaches
-    reach = margin + SMOOTH_REACH * items.k
-    first = np.clip(np.floor((items.lo - reach[:, None] - lo) / cell).astype(np.int64), 0, dims - 1)
-    last = np.clip(np.floor((items.hi + reach[:, None] - lo) / cell).astype(np.int64), 0, dims - 1)
-    span = np.maximum(last - first + 1, 0)
-    base = (first[:, 0] * dims[1] + first[:, 1]) * dims[2] + first[:, 2]
-    # the cells of a block: its corner's index plus a pattern that only its shape decides
-    shapes, shape_of = np.unique(span[listed_leaf], axis=0, return_inverse=True)
-    chosen = np.nonzero(listed_leaf)[0]
-    cell_parts, item_parts = [], []
-    for j, (sx, sy, sz) in enumerate(shapes):
-        sel = chosen[shape_of.ravel() == j]
-        pattern = ((np.arange(sx)[:, None, None] * dims[1] + np.arange(sy)[None, :, None]) * dims[2]
-                   + np.arange(sz)[None, None, :]).ravel()
-        cell_parts.append((base[sel, None] + pattern).ravel())
-        item_parts.append(np.repeat(sel, len(pattern)))
-    cell_of = np.concatenate(cell_parts) if cell_parts else np.zeros(0, np.int64)
-    item = np.concatenate(item_parts) if item_parts else np.zeros(0, np.int64)
+    # Every (cell, instruction that starts a run there) is one integer key, cell * width + instruction, in
+    # 32 bits where they fit (sorts and arithmetic twice as fast); unsigned, so that the sums that build
+    # them may wrap around on the way, as unsigned sums are defined to
+    width = program.count + 1
+    start, end = items.start, items.end
+    key_type = np.uint32 if n_cells * width < 2**32 else np.int64
 
-    # opened groups: every cell one of their children is listed in, deepest first
-    leaf_keys = cell_of * n + item
-    by_depth = [leaf_keys[depth[item] == d] for d in range(int(depth.max()) + 1)]
-    for d in range(len(by_depth) - 2, -1, -1):
-        child = by_depth[d + 1]
-        shells = np.unique((child // n) * n + items.parent[child % n])
-        by_depth[d] = np.concatenate([by_depth[d], shells])
-    keys = np.concatenate(by_depth)
-    shell_keys = keys[~leaf[keys % n]]
+    # leaves: the cells their box grown by the margin and 1.25 k reaches (sorted by depth, so that each
+    # depth's are one slice)
+    chosen = np.nonzero(listed_leaf)[0]
+    chosen = chosen[np.argsort(depth[chosen], kind="stable")]
+    reach = (margin + SMOOTH_REACH * items.k[chosen])[:, None]
+    corners = np.concatenate([items.lo[chosen] - reach, items.hi[chosen] + reach])
+    corners = np.minimum(np.maximum(np.floor((corners - lo) / cell).astype(np.int64), 0), dims - 1)
+    first = corners[:len(chosen)]
+    span = corners[len(chosen):] - first + 1
+    per_leaf = span[:, 0] * span[:, 1] * span[:, 2]
+    leaf_keys = _block_keys(first, span, dims, width, start[chosen], key_type)
+    levels = int(depth.max()) + 1
+    by_depth = np.searchsorted(depth[chosen], np.arange(levels + 1))  # chosen[by_depth[d]:by_depth[d + 1]]
+
+    # opened groups: every cell one of their children is listed in, deepest first (a child's shells are
+    # candidates for its parent's). Their keys here are slot * n_cells + cell, slot the group's rank among
+    # the opened ones, so that they are small; a sort removes the repeats.
+    opened = np.flatnonzero(active & ~leaf)
+    slot_of = np.zeros(n, np.int64)
+    slot_of[opened] = np.arange(len(opened))
+    slot_type = np.uint32 if len(opened) * n_cells < 2**32 else np.int64
+    parent_slot = (slot_of[parent] * n_cells).astype(slot_type)
+    leaf_at = np.concatenate([[0], np.cumsum(per_leaf)])[by_depth]  # leaf_keys[leaf_at[d]:leaf_at[d + 1]]
+    shell_keys, shell_cells, shell_items = [], [], []
+    found = np.zeros(0, slot_type)  # the candidates that the shells of the level below make
+    for d in range(levels - 2, -1, -1):
+        leaves = slice(by_depth[d + 1], by_depth[d + 2])
+        candidates = (leaf_keys[leaf_at[d + 1]:leaf_at[d + 2]] // width).astype(slot_type)
+        candidates += np.repeat(parent_slot[chosen[leaves]], per_leaf[leaves])
+        found = _unique_sorted(np.concatenate([candidates, found]))
+        slot = found // n_cells
+        shell_cell = found - slot * n_cells
+        shell_item = opened[slot]
+        found = shell_cell + parent_slot[shell_item]
+        shell_cells.append(shell_cell)
+        shell_items.append(shell_item)
+        row = shell_cell.astype(key_type) * width
+        shell_keys += [row + start[shell_item].astype(key_type), row + (end[shell_item] - 1).astype(key_type)]
 
     # intersections: every cell their parent is listed in (the top level: all of them)
-    inter = np.nonzero(active & intersect)[0]
-    if len(inter):
-        at_top = inter[top[inter]]
-        extra = [(np.arange(n_cells)[None, :] * n + at_top[:, None]).ravel()]
-        inner = inter[~top[inter]]
-        if len(inner):
-            shell_cell, shell_item = shell_keys // n, shell_keys % n
-            for j in inner:  # rare: one array operation each
-                extra.append(shell_cell[shell_item == items.parent[j]] * n + j)
-        keys = np.concatenate([keys, *extra])
+    inter_keys, inter_items = [], []
+    inter = np.flatnonzero(active & intersect)
+    at_top, inner = inter[top[inter]], inter[~top[inter]]
+    if len(at_top):
+        every = np.arange(n_cells)[None, :] * width
+        inter_keys.append((every + start[at_top][:, None]).ravel().astype(key_type))
+        inter_items.append(np.repeat(at_top, n_cells))
+    if len(inner) and shell_items:
+        shell_cell, shell_item = np.concatenate(shell_cells), np.concatenate(shell_items)
+        kids = np.bincount(items.parent[inner], minlength=n)  # how many intersections each group holds
+        with_kids = np.flatnonzero(kids[shell_item])  # the shells of groups that hold some
+        shell_cell, shell_item = shell_cell[with_kids], shell_item[with_kids]
+        per_shell = kids[shell_item]
+        inner = inner[np.argsort(items.parent[inner], kind="stable")]  # grouped by parent
+        first_kid = _exclusive_sum(kids)[shell_item]  # where the shell's group's ones begin
+        kid = np.repeat(first_kid - _exclusive_sum(per_shell), per_shell) + np.arange(int(per_shell.sum()))
+        inner = inner[kid]
+        row = np.repeat(shell_cell.astype(key_type), per_shell) * width
+        inter_keys.append(row + start[inner].astype(key_type))
+        inter_items.append(inner)
 
-    # runs of instructions, sorted by cell and then position: a leaf's whole range; a shell's PUSH and POP
-    it = keys % n
-    is_shell = ~leaf[it]
-    run_end = np.arange(1, program.count + 1)  # where a run starting at each instruction ends
-    run_end[items.start[leaf]] = items.end[leaf]
-    width = program.count + 1
-    cells_of = keys // n
-    runs = np.concatenate([cells_of * width + items.start[it], cells_of[is_shell] * width + items.end[it[is_shell]] - 1])
+    # runs of instructions, sorted by cell and then position: a leaf's whole range; a shell's PUSH and POP.
+    # Where a run stops, as a key, is one instruction on, but the whole range on for a leaf group or an
+    # intersection. Those are mostly few, and found in the sorted keys by binary search; where they are
+    # many, every run's length is looked up by its instruction instead.
+    length = end - start
+    long_leaves = np.flatnonzero(length[chosen] > 1)
+    long_inter = [np.flatnonzero(length[it] > 1) for it in inter_items]
+    parts = [leaf_keys, *shell_keys, *inter_keys]
+    n_long = per_leaf[long_leaves].sum() + sum(map(len, long_inter))
+    search = SEARCH_LONG_RUNS * n_long < sum(map(len, parts))
+    if search:
+        long = chosen[long_leaves]
+        long_keys = [_block_keys(first[long_leaves], span[long_leaves], dims, width, start[long], key_type)]
+        long_length = [np.repeat(length[long], per_leaf[long_leaves])]
+        for keys, it, j in zip(inter_keys, inter_items, long_inter):
+            long_keys.append(keys[j])
+            long_length.append(length[it[j]])
+    runs = np.concatenate(parts)
+    del parts, leaf_keys, shell_keys, inter_keys, inter_items  # (a large scene's are large: keep few)
     runs.sort()
-    run_cell, run_start = runs // width, runs % width
-    # runs that continue one another merge
+    stop = runs + 1
+    if search:
+        more = np.concatenate(long_length).astype(key_type) - 1
+        stop[np.searchsorted(runs, np.concatenate(long_keys))] += more
+    else:
+        lengths = np.ones(width, key_type)
+        lengths[start[leaf]] = length[leaf]
+        stop += lengths.take(runs - (runs // width) * width) - 1
+    # runs that continue one another merge: a run continuing run j starts at key stop[j] (a run ends by the
+    # end of the list, so that key is in run j's cell)
     new_run = np.ones(len(runs), bool)
-    new_run[1:] = (run_cell[1:] != run_cell[:-1]) | (run_start[1:] != run_end[run_start[:-1]])
-    at = np.nonzero(new_run)[0]
-    ends = run_end[run_start[np.append(at[1:], len(runs)) - 1]]
-    counts = np.bincount(run_cell[at], minlength=n_cells)
-    starts = np.cumsum(counts) - counts
+    np.not_equal(runs[1:], stop[:-1], out=new_run[1:])
+    at = np.flatnonzero(new_run)  # (index arrays: a boolean mask this irregular is slower to apply)
+    run_first = runs.take(at)
+    at[:-1] = at[1:] - 1  # the last of each run (there is one: a scene with bounds lists something)
+    at[-1] = len(runs) - 1
+    run_last = stop.take(at)
+    del runs, stop, new_run, at
+    head_cell = run_first // width
+    cell_key = head_cell * width
+    run_first -= cell_key
+    run_last -= cell_key
+    # the runs come cell by cell: a cell's count is where the next listed cell's runs begin, less its own
+    begin = np.flatnonzero(head_cell[1:] != head_cell[:-1])
+    begin += 1
+    begin = np.concatenate([[0], begin])
+    counts = np.zeros(n_cells, np.int64)
+    counts[head_cell[begin]] = np.diff(begin, append=len(head_cell))
+    starts = _exclusive_sum(counts)
 
     listed = (counts > 0).reshape(tuple(dims))
     if not listed.any():  # nothing can draw: every item is an empty union or cut
@@ -165,13 +308,12 @@ def build(program: Program) -> Grid:
     elif listed.all():
         clear = np.full(n_cells, margin)
     else:  # empty cells: the margin plus the whole cells between them and the nearest listed one
-        between = np.maximum(ndimage.distance_transform_cdt(~listed, metric="chessboard") - 1, 0)
-        clear = margin + between.ravel() * float(cell.min())
+        clear = margin + _cells_between(listed).ravel() * float(cell.min())
 
-    words = np.zeros(4 * n_cells + 2 * len(at), dtype=np.uint32)
+    words = np.zeros(4 * n_cells + 2 * len(run_first), dtype=np.uint32)
     head = words[:4 * n_cells].reshape(n_cells, 4)
     head[:, 0], head[:, 1] = starts, counts
     head[:, 2] = clear.astype(np.float32).view(np.uint32)
     table = words[4 * n_cells:].reshape(-1, 2)
-    table[:, 0], table[:, 1] = run_start[at], ends
+    table[:, 0], table[:, 1] = run_first, run_last
     return Grid(words, tuple(int(d) for d in dims), lo, cell)

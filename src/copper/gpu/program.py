@@ -9,12 +9,16 @@ Runs of hard unions (k = 0) are associative and commutative, so a long run is re
 volume hierarchy of PUSH/POP pairs: the interpreter then visits O(log n) boxes per step instead of n, and
 the field is the same (min is min in any order). Smooth unions, subtractions and intersections keep their
 place in the fold. Hidden nodes are left out. Every edit of the scene rewrites this array; no shader
-changes. The heavy parts (transforms, boxes) are vectorised so that re-encoding stays within a frame.
+changes. So that re-encoding stays well within a frame, the only Python code per node is walking the tree
+and reading its fields: transforms, boxes and (for the flat encoding) every instruction's place are array
+operations, a level of the tree at a time.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from itertools import chain
+from operator import attrgetter
 
 import numpy as np
 
@@ -23,6 +27,7 @@ from ..scene import Group, Node, Primitive, Scene
 INST_FLOATS = 32  # 128 bytes, the layout of struct Inst
 PRIM_CODES = {"sphere": 1, "box": 2, "roundbox": 3, "cylinder": 4, "cone": 5, "torus": 6, "capsule": 7,
               "ellipsoid": 8}
+KIND_CODES = {"group": 0, **PRIM_CODES}
 CODE_PUSH, CODE_POP, CODE_HINT = 16, 17, 18
 OP_CODES = {"union": 0, "subtract": 1, "intersect": 2}
 FLAG_SELECTED = 1
@@ -68,153 +73,189 @@ class Program:
         return len(self.nodes)
 
 
-def _params(node: Primitive) -> list[float]:
-    k = node.kind
-    if k == "sphere":
-        p0 = [node.radius]
-    elif k == "box":
-        p0 = list(node.size)
-    elif k == "roundbox":
-        p0 = [*node.size, node.radius]
-    elif k in ("cylinder", "capsule"):
-        p0 = [node.radius, node.height]
-    elif k == "cone":
-        p0 = [node.height, node.radius]
-    elif k == "torus":
-        p0 = [node.major, node.minor]
-    elif k == "ellipsoid":
-        p0 = list(node.radii)
-    else:
-        raise KeyError(k)
-    return p0 + [0.0] * (4 - len(p0))
+def _floats(nodes: list[Node], name: str) -> np.ndarray:
+    """The float field ``name`` of every node, as an array (one C-level pass, no per-node Python code)."""
+    return np.fromiter(map(attrgetter(name), nodes), np.float64, len(nodes))
+
+
+def _vectors(nodes: list[Node], name: str, width: int) -> np.ndarray:
+    """The tuple field ``name`` (``width`` floats) of every node, as an (n, width) array."""
+    flat = chain.from_iterable(map(attrgetter(name), nodes))
+    return np.fromiter(flat, np.float64, width * len(nodes)).reshape(len(nodes), width)
+
+
+def _kind_codes(nodes: list[Node]) -> np.ndarray:
+    """The instruction code of each node's kind (PRIM_CODES), 0 for a group."""
+    return np.fromiter(map(KIND_CODES.__getitem__, map(attrgetter("kind"), nodes)), np.int64, len(nodes))
+
+
+def _primitive_fields(prims: list[Primitive], code: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sizes (the instruction's four parameters) and boxes in their own frames (centre y, half extents x,
+    y, z) of primitives of kind codes ``code``; the boxes are copper.sdf.primitives.local_bounds' (the tests
+    hold the two together). Read a kind at a time, so each size field is one array."""
+    params, box = np.zeros((len(prims), 4)), np.zeros((len(prims), 4))
+    for kind, c in PRIM_CODES.items():
+        sel = np.flatnonzero(code == c)
+        if not len(sel):
+            continue
+        nodes = list(map(prims.__getitem__, sel.tolist()))
+        if kind == "sphere":
+            r = _floats(nodes, "radius")
+            params[sel, 0] = r
+            box[sel, 1:] = r[:, None]
+        elif kind in ("box", "roundbox"):
+            size = _vectors(nodes, "size", 3)
+            params[sel, 0:3] = size
+            box[sel, 1:] = size
+            if kind == "roundbox":
+                params[sel, 3] = _floats(nodes, "radius")
+        elif kind == "ellipsoid":
+            params[sel, 0:3] = box[sel, 1:] = _vectors(nodes, "radii", 3)
+        elif kind in ("cylinder", "capsule"):
+            r, h = _floats(nodes, "radius"), _floats(nodes, "height")
+            params[sel, 0], params[sel, 1] = r, h
+            box[sel, 1], box[sel, 2], box[sel, 3] = r, (h if kind == "cylinder" else h + r), r
+        elif kind == "cone":
+            h, r = _floats(nodes, "height"), _floats(nodes, "radius")
+            params[sel, 0], params[sel, 1] = h, r
+            box[sel, 0], box[sel, 1], box[sel, 2], box[sel, 3] = -h / 2, r, h / 2, r
+        elif kind == "torus":
+            major, minor = _floats(nodes, "major"), _floats(nodes, "minor")
+            params[sel, 0], params[sel, 1] = major, minor
+            o = major + minor
+            box[sel, 1], box[sel, 2], box[sel, 3] = o, minor, o
+    return params, box
 
 
 def _quat_matrices(q: np.ndarray) -> np.ndarray:
     """(n, 4) unit quaternions (w, x, y, z) to (n, 3, 3) rotation matrices."""
     w, x, y, z = q.T
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-    ], -2)
-
-
-def _local_box(p: Primitive) -> tuple[float, float, float, float]:
-    """Centre y and half extents of a primitive's box in its own frame: copper.sdf.primitives.local_bounds
-    in plain floats (the tests hold the two together)."""
-    k = p.kind
-    if k == "sphere":
-        r = p.radius
-        return 0.0, r, r, r
-    if k in ("box", "roundbox"):
-        return (0.0, *p.size)
-    if k == "ellipsoid":
-        return (0.0, *p.radii)
-    if k == "cylinder":
-        return 0.0, p.radius, p.height, p.radius
-    if k == "capsule":
-        return 0.0, p.radius, p.height + p.radius, p.radius
-    if k == "torus":
-        o = p.major + p.minor
-        return 0.0, o, p.minor, o
-    if k == "cone":
-        return -p.height / 2, p.radius, p.height / 2, p.radius
-    raise KeyError(k)
-
-
-def _local_boxes(prims: list[Primitive]) -> tuple[np.ndarray, np.ndarray]:
-    """Centres and half extents (n, 3) of the primitives' boxes in their own frames."""
-    rows = np.array([_local_box(p) for p in prims], dtype=np.float64).reshape(-1, 4)
-    centre = np.zeros((len(prims), 3))
-    centre[:, 1] = rows[:, 0]
-    return centre, rows[:, 1:]
+    xx, yy, zz = x * x, y * y, z * z
+    xy, xz, yz, wx, wy, wz = x * y, x * z, y * z, w * x, w * y, w * z
+    m = np.empty((len(q), 3, 3))
+    m[:, 0, 0], m[:, 0, 1], m[:, 0, 2] = 1 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy)
+    m[:, 1, 0], m[:, 1, 1], m[:, 1, 2] = 2 * (xy + wz), 1 - 2 * (xx + zz), 2 * (yz - wx)
+    m[:, 2, 0], m[:, 2, 1], m[:, 2, 2] = 2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy)
+    return m
 
 
 class _Tree:
-    """The visible nodes in fold order with their parents and world transforms."""
+    """The visible nodes with their parents, fields, world transforms and boxes, as arrays by tree index.
+
+    Nodes are numbered breadth first (the root is 0): each depth is one range of indices (``levels``), and a
+    group's visible children are one range ``first[g]:first[g] + count[g]`` in fold order. So transforms
+    are composed, and boxes folded, a level at a time in array operations; the only Python code per node
+    is the walk and reading its fields, which an edit of a 1000-object scene repeats every time."""
 
     def __init__(self, root: Node):
-        self.nodes: list[Node] = []
-        self.parent: list[int] = []
-        self.depth: list[int] = []
-        self.children: dict[int, list[int]] = {}
-        stack = [(root, -1, 0)]
-        while stack:  # depth first, children in order
-            node, parent, depth = stack.pop()
-            i = len(self.nodes)
-            self.nodes.append(node)
-            self.parent.append(parent)
-            self.depth.append(depth)
-            if parent >= 0:
-                self.children[parent].append(i)
-            if isinstance(node, Group):
-                self.children[i] = []
-                for c in reversed([c for c in node.children if c.visible]):
-                    stack.append((c, i, depth + 1))
-        n = len(self.nodes)
-        pos = np.array([nd.position for nd in self.nodes], dtype=np.float64).reshape(n, 3)
-        rot = _quat_matrices(np.array([nd.rotation for nd in self.nodes], dtype=np.float64).reshape(n, 4))
-        scale = np.array([nd.scale for nd in self.nodes], dtype=np.float64)
-        # world map of each node's frame: world = A @ local + t, A = s R (composed down the tree)
-        self.a = np.empty((n, 3, 3))
-        self.t = np.empty((n, 3))
-        self.s = np.empty(n)
-        depth_arr = np.array(self.depth)
-        parent_arr = np.array(self.parent)
-        for d in range(int(depth_arr.max()) + 1 if n else 0):
-            idx = np.nonzero(depth_arr == d)[0]
-            local_a = rot[idx] * scale[idx, None, None]
-            if d == 0:
-                self.a[idx], self.t[idx], self.s[idx] = local_a, pos[idx], scale[idx]
-            else:
-                p = parent_arr[idx]
-                self.a[idx] = self.a[p] @ local_a
-                self.t[idx] = np.einsum("nij,nj->ni", self.a[p], pos[idx]) + self.t[p]
-                self.s[idx] = self.s[p] * scale[idx]
-        # the scale of each node's parent frame: k is in those units
-        self.parent_s = np.where(parent_arr >= 0, self.s[np.maximum(parent_arr, 0)], 1.0) if n else np.zeros(0)
-        self._boxes()
+        self.nodes: list[Node] = [root]
+        codes = [_kind_codes([root])]  # each level's kind codes: 0 for a group
+        self.levels = [0, 1]  # depth d is indices levels[d]:levels[d + 1]
+        opened, firsts, counts = [], [], []  # each group with its first child and how many it has
+        frontier = np.flatnonzero(codes[0] == 0)  # the groups of the last level
+        while len(frontier):
+            for g in frontier.tolist():
+                kids = [c for c in self.nodes[g].children if c.visible]
+                opened.append(g)
+                firsts.append(len(self.nodes))
+                counts.append(len(kids))
+                self.nodes.extend(kids)
+            start = self.levels[-1]
+            codes.append(_kind_codes(self.nodes[start:]))
+            frontier = np.flatnonzero(codes[-1] == 0) + start
+            self.levels.append(len(self.nodes))
+        nodes, n = self.nodes, len(self.nodes)
+        self.code = np.concatenate(codes)  # each primitive's instruction code, 0 for a group
+        self.group = self.code == 0
+        self.first, self.count = np.zeros(n, np.int64), np.zeros(n, np.int64)
+        self.first[opened], self.count[opened] = firsts, counts
+        self.parent = np.full(n, -1, np.int64)
+        self.parent[1:] = np.repeat(np.array(opened, np.int64), counts)
+        self.depth = np.repeat(np.arange(len(self.levels) - 1), np.diff(self.levels))
+        self.op = np.fromiter(map(OP_CODES.__getitem__, map(attrgetter("op"), nodes)), np.int64, n)
+        self.ids = np.fromiter(map(attrgetter("id"), nodes), np.int64, n)
+        self.prims = np.flatnonzero(~self.group)
+        prims = list(map(nodes.__getitem__, self.prims.tolist()))
+        self.params, self.color = np.zeros((n, 4)), np.zeros((n, 3))
+        self.params[self.prims], local_box = _primitive_fields(prims, self.code[self.prims])
+        self.color[self.prims] = _vectors(prims, "color", 3)
+        self._transforms(_vectors(nodes, "position", 3), _vectors(nodes, "rotation", 4),
+                         _floats(nodes, "scale"))
+        # k is in the units of the parent's frame
+        self.k = _floats(nodes, "k") * self.parent_s
+        self._boxes(local_box)
 
-    def _boxes(self) -> None:
+    @property
+    def children(self) -> dict[int, list[int]]:
+        """Each group's visible children in fold order (what the BVH encoding walks)."""
+        return {g: list(range(self.first[g], self.first[g] + self.count[g]))
+                for g in np.flatnonzero(self.group).tolist()}
+
+    def level(self, d: int) -> slice:
+        return slice(self.levels[d], self.levels[d + 1])
+
+    def _transforms(self, pos: np.ndarray, quat: np.ndarray, scale: np.ndarray) -> None:
+        """World map of each node's frame: world = A @ local + t, A = s R (composed down the tree)."""
+        n = len(self.nodes)
+        rot = _quat_matrices(quat)
+        self.a, self.t, self.s = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty(n)
+        self.a[0], self.t[0], self.s[0] = rot[0] * scale[0], pos[0], scale[0]
+        for d in range(1, len(self.levels) - 1):
+            idx = self.level(d)
+            p = self.parent[idx]
+            local_a = rot[idx] * scale[idx, None, None]
+            self.a[idx] = self.a[p] @ local_a
+            self.t[idx] = np.einsum("nij,nj->ni", self.a[p], pos[idx]) + self.t[p]
+            self.s[idx] = self.s[p] * scale[idx]
+        # the scale of each node's parent frame: k is in those units
+        self.parent_s = np.where(self.parent >= 0, self.s[np.maximum(self.parent, 0)], 1.0)
+
+    def _boxes(self, local_box: np.ndarray) -> None:
         """World boxes (lo, hi) of every node; empty boxes have lo > hi (see ``copper.sdf.bounds``)."""
         n = len(self.nodes)
         self.lo = np.full((n, 3), np.inf)
         self.hi = np.full((n, 3), -np.inf)
-        prims = [i for i, nd in enumerate(self.nodes) if isinstance(nd, Primitive)]
-        if prims:
-            centre, half = _local_boxes([self.nodes[i] for i in prims])
+        prims = self.prims
+        if len(prims):
+            centre = np.zeros((len(prims), 3))
+            centre[:, 1] = local_box[:, 0]
             a = self.a[prims]
             c = np.einsum("nij,nj->ni", a, centre) + self.t[prims]
-            e = np.einsum("nij,nj->ni", np.abs(a), half)
+            e = np.einsum("nij,nj->ni", np.abs(a), local_box[:, 1:])
             self.lo[prims], self.hi[prims] = c - e, c + e
-        # groups, deepest first, folding their children's boxes as the fold folds their fields (the rules of
-        # copper.sdf.bounds: the hull of the unions grown by their largest k); plain floats, since most
-        # groups are small and numpy's overhead would dominate
-        lo, hi = self.lo.tolist(), self.hi.tolist()
-        for g in sorted(self.children, key=lambda i: -self.depth[i]):
-            lo[g], hi[g] = self._fold_boxes(self.children[g], lo, hi)
-        self.lo, self.hi = np.array(lo).reshape(n, 3), np.array(hi).reshape(n, 3)
-        self.is_empty = ~np.all(self.lo <= self.hi, axis=1)
+        # groups, deepest first, folding their children's boxes as the fold folds their fields
+        for d in range(len(self.levels) - 2, 0, -1):
+            self._fold_boxes(d)
+        lo, hi = self.lo, self.hi
+        self.is_empty = (lo[:, 0] > hi[:, 0]) | (lo[:, 1] > hi[:, 1]) | (lo[:, 2] > hi[:, 2])
 
-    def _fold_boxes(self, kids: list[int], lo: list, hi: list) -> tuple[list, list]:
-        alo, ahi, grow = None, None, 0.0  # None: the empty box
-        for c in kids:
-            node = self.nodes[c]
-            clo, chi = lo[c], hi[c]
-            full = clo[0] <= chi[0] and clo[1] <= chi[1] and clo[2] <= chi[2]
-            if node.op == "union":
-                if alo is None:
-                    if full:
-                        alo, ahi = list(clo), list(chi)
-                elif full:
-                    alo = [min(a, b) for a, b in zip(alo, clo)]
-                    ahi = [max(a, b) for a, b in zip(ahi, chi)]
-                    grow = max(grow, node.k * self.parent_s[c])
-            elif node.op == "intersect" and not full:
-                alo, ahi, grow = None, None, 0.0
-        if alo is None:
-            return [np.inf] * 3, [-np.inf] * 3
-        return [a - grow for a in alo], [b + grow for b in ahi]
+    def _fold_boxes(self, d: int) -> None:
+        """The boxes of the groups whose children are depth ``d``, by the rules of copper.sdf.bounds: an
+        intersection with an empty box empties what came before it; then the hull of the unions with a box,
+        grown by the largest k of those after the first. A group's children are one range of the level, so
+        each rule is a running maximum or a reduction over those ranges."""
+        kids = self.level(d)
+        if kids.start == kids.stop:
+            return
+        lo, hi = self.lo[kids], self.hi[kids]
+        full = (lo[:, 0] <= hi[:, 0]) & (lo[:, 1] <= hi[:, 1]) & (lo[:, 2] <= hi[:, 2])
+        j = np.arange(kids.stop - kids.start)
+        groups = np.flatnonzero(self.count[self.level(d - 1)] > 0) + self.levels[d - 1]
+        begin, count = self.first[groups] - kids.start, self.count[groups]  # children begin:begin + count
+        used = full & (self.op[kids] == OP_CODES["union"])
+        cut = (self.op[kids] == OP_CODES["intersect"]) & ~full
+        if cut.any():  # only what follows the last emptying intersection of its group counts
+            last_cut = np.maximum.accumulate(np.where(cut, j, -1))[begin + count - 1]
+            used &= j > np.repeat(last_cut, count)
+        first_used = np.minimum.reduceat(np.where(used, j, len(j)), begin)
+        grows = used & (j != np.repeat(first_used, count))
+        # (+ 0.0: a k of -0.0 grows nothing, as max(0.0, -0.0) is 0.0)
+        grow = np.maximum.reduceat(np.where(grows, self.k[kids] + 0.0, 0.0), begin)[:, None]
+        glo = np.minimum.reduceat(np.where(used[:, None], lo, np.inf), begin, axis=0)
+        ghi = np.maximum.reduceat(np.where(used[:, None], hi, -np.inf), begin, axis=0)
+        some = (first_used < len(j))[:, None]
+        self.lo[groups] = np.where(some, glo - grow, np.inf)
+        self.hi[groups] = np.where(some, ghi + grow, -np.inf)
 
 
 def _morton_order(centres: np.ndarray) -> np.ndarray:
@@ -237,7 +278,10 @@ def encode(scene: Scene | Node, selected: set[int] | frozenset[int] = frozenset(
     if not root.visible:
         return Program(np.zeros((0, INST_FLOATS), np.float32))
     tree = _Tree(root)
+    if flat:
+        return _encode_flat(tree, selected)
     depth_below = _depth_below(tree)
+    children = tree.children
     # one record per instruction: (code, tree index, op, k in world units, box); a box is a tree index
     # (>= 0) or -1 - an index into extra_boxes (the regrouped unions)
     records: list[tuple[int, int, int, float, int]] = []
@@ -247,14 +291,12 @@ def encode(scene: Scene | Node, selected: set[int] | frozenset[int] = frozenset(
 
     def node_instructions(i: int, depth: int) -> None:
         node = tree.nodes[i]
-        k = node.k * tree.parent_s[i]
+        k = tree.k[i]
         op = OP_CODES[node.op]
         if isinstance(node, Primitive):
-            if flat:
-                spans.append((len(records), len(records) + 1, i))
             records.append((PRIM_CODES[node.kind], i, op, k, i))
             return
-        kids = tree.children[i]
+        kids = children[i]
         if not kids and node.op != "intersect":  # the empty field changes only an intersect
             return
         push = len(records)
@@ -262,14 +304,12 @@ def encode(scene: Scene | Node, selected: set[int] | frozenset[int] = frozenset(
         group_body(kids, depth + 1, i)
         records.append((CODE_POP, i, op, k, i))
         jumps.append((push, len(records)))
-        if flat:
-            spans.append((push, len(records), i))
 
     def group_body(kids: list[int], depth: int, g: int) -> None:
         run: list[int] = []
         for c in kids + [-1]:
             node = tree.nodes[c] if c >= 0 else None
-            if node is not None and node.op == "union" and node.k == 0.0 and not tree.is_empty[c] and not flat:
+            if node is not None and node.op == "union" and node.k == 0.0 and not tree.is_empty[c]:
                 run.append(c)
                 continue
             if run:
@@ -319,78 +359,123 @@ def encode(scene: Scene | Node, selected: set[int] | frozenset[int] = frozenset(
 
     inside = _inside_points(tree)
     hints: dict[int, np.ndarray] = {}
-    spans: list[tuple[int, int, int]] = []  # (start, end, tree index) of every node's instructions (flat)
     if isinstance(root, Group):
-        group_body(tree.children[0], 0, 0)
+        group_body(children[0], 0, 0)
     else:
         node_instructions(0, 0)
-    program = _pack(tree, records, extra_boxes, jumps, selected, hints)
-    if flat:
-        program.items = _items(tree, spans)
-    return program
+    return _pack(tree, records, extra_boxes, jumps, selected, hints)
 
 
-def _items(tree: _Tree, spans: list[tuple[int, int, int]]) -> Items:
-    spans.sort()
-    start, end, idx = (np.array(col, dtype=np.int64) for col in zip(*spans)) if spans else (np.zeros(0, np.int64),) * 3
-    item_of = np.full(len(tree.nodes), -1, np.int64)
+def _encode_flat(tree: _Tree, selected) -> Program:
+    """The flat encoding, placed by arithmetic rather than by walking the tree: every node keeps its place
+    in the fold, so a node's instructions start after its earlier siblings' and, for a group, its PUSH; a
+    group emits PUSH, its children, POP (nothing if it has no children and does not intersect), a primitive
+    one instruction, and the root group only its children. Sizes are summed up the levels, starts handed
+    down them, each level in a few array operations (``SceneBuffers.update`` re-encodes on every edit)."""
+    n = len(tree.nodes)
+    intersect = tree.op == OP_CODES["intersect"]
+    emitted = ~tree.group | (tree.count > 0) | intersect  # emitted[g]: the group has PUSH and POP
+    size = np.where(emitted, np.where(tree.group, 2, 1), 0)  # instructions of each node's subtree
+    for d in range(len(tree.levels) - 2, 0, -1):
+        kids = tree.level(d)
+        if kids.start == kids.stop:
+            continue
+        groups = np.nonzero(tree.count[tree.level(d - 1)] > 0)[0] + tree.levels[d - 1]
+        size[groups] += np.add.reduceat(size[kids], tree.first[groups] - kids.start)
+    start = np.zeros(n, np.int64)
+    if tree.group[0]:
+        emitted[0] = False
+        start[0] = -1  # the root group's children start at 0
+    for d in range(1, len(tree.levels) - 1):
+        kids = tree.level(d)
+        p = tree.parent[kids]
+        before = np.cumsum(size[kids]) - size[kids]  # what earlier nodes of the level emit ...
+        start[kids] = start[p] + 1 + before - before[tree.first[p] - kids.start]  # ... less the cousins'
+    end = start + size
+    count = int(size[0]) - 2 if tree.group[0] else 1
+
+    idx = np.nonzero(emitted)[0]
+    idx = idx[np.argsort(start[idx])]  # the items, in instruction order
+    prims, groups = idx[~tree.group[idx]], idx[tree.group[idx]]
+    owner = np.empty(count, np.int64)
+    code = np.empty(count, np.int64)
+    owner[start[prims]], code[start[prims]] = prims, tree.code[prims]
+    owner[start[groups]], code[start[groups]] = groups, CODE_PUSH
+    owner[end[groups] - 1], code[end[groups] - 1] = groups, CODE_POP
+    program = _fill(tree, owner, code, tree.op[owner], tree.k[owner], tree.lo[owner], tree.hi[owner],
+                    start[groups], end[groups], selected)
+    item_of = np.full(n, -1, np.int64)
     item_of[idx] = np.arange(len(idx))
-    tree_parent = np.array(tree.parent, np.int64)[idx]
-    parent = np.where(tree_parent < 0, -1, item_of[np.maximum(tree_parent, 0)])
-    nodes = [tree.nodes[i] for i in idx]
-    group = np.array([isinstance(nd, Group) for nd in nodes], bool)
-    return Items(start, end, parent, group, tree.lo[idx], tree.hi[idx],
-                 np.array([OP_CODES[nd.op] for nd in nodes], np.int64),
-                 np.array([nd.k for nd in nodes], np.float64) * tree.parent_s[idx], int((~group).sum()))
+    parent = tree.parent[idx]
+    parent = np.where(parent < 0, -1, item_of[np.maximum(parent, 0)])
+    program.items = Items(start[idx], end[idx], parent, tree.group[idx], tree.lo[idx], tree.hi[idx],
+                          tree.op[idx], tree.k[idx], len(prims))
+    return program
 
 
 def _inside_points(tree: _Tree) -> np.ndarray:
     """(n, 3) world points inside each primitive (its centre, the middle of a cone's axis, a point on a
     torus's ring); NaN for groups."""
     local = np.zeros((len(tree.nodes), 3))
-    is_prim = np.zeros(len(tree.nodes), bool)
-    for i, nd in enumerate(tree.nodes):
-        if isinstance(nd, Primitive):
-            is_prim[i] = True
-            if nd.kind == "cone":
-                local[i, 1] = -nd.height / 2
-            elif nd.kind == "torus":
-                local[i, 0] = nd.major
+    cone, torus = tree.code == PRIM_CODES["cone"], tree.code == PRIM_CODES["torus"]
+    local[cone, 1] = -tree.params[cone, 0] / 2  # cone: height
+    local[torus, 0] = tree.params[torus, 0]  # torus: major
     out = np.einsum("nij,nj->ni", tree.a, local) + tree.t
-    out[~is_prim] = np.nan
+    out[tree.group] = np.nan
     return out
 
 
 def _depth_below(tree: _Tree) -> list[int]:
     """How many PUSH levels each node's own instructions open (0 for a primitive)."""
     below = [0] * len(tree.nodes)
-    for g in sorted(tree.children, key=lambda i: -tree.depth[i]):
-        below[g] = 1 + max((below[c] for c in tree.children[g]), default=0)
+    children = tree.children
+    for g in sorted(children, key=lambda i: -tree.depth[i]):
+        below[g] = 1 + max((below[c] for c in children[g]), default=0)
     return below
 
 
 def _pack(tree: _Tree, records, extra_boxes, jumps, selected, hints) -> Program:
-    n = len(records)
+    """The BVH encoding's records as a Program."""
+    if not records:
+        none = np.zeros(0, np.int64)
+        return _fill(tree, none, none, none, none, np.zeros((0, 3)), np.zeros((0, 3)), none, none, selected)
+    code, owner, op, k, box = (np.array(col) for col in zip(*records))
+    all_lo = np.concatenate([tree.lo, np.array([b[0] for b in extra_boxes]).reshape(-1, 3)[::-1]])
+    all_hi = np.concatenate([tree.hi, np.array([b[1] for b in extra_boxes]).reshape(-1, 3)[::-1]])
+    # box -1 - j is extra box j: stored reversed after the tree's, it is row len(all) - 1 - j = box + len(all)
+    row = np.where(box >= 0, box, box + len(all_lo))
+    push, after = np.array(jumps, np.int64).reshape(-1, 2).T
+    program = _fill(tree, owner, code, op, k, all_lo[row], all_hi[row], push, after, selected)
+    data = program.data
+    # a HINT's up to BVH_FANOUT points: xyz of its first seven vec4s, the eighth in their w
+    for row, pts in hints.items():
+        slots = np.full((BVH_FANOUT, 3), NOWHERE)
+        slots[:len(pts)] = pts
+        data[row, 0:28] = 0.0
+        data[row, [0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, 16, 17, 18, 20, 21, 22, 24, 25, 26]] = slots[:7].ravel()
+        data[row, [3, 7, 11]] = slots[7]
+    return program
+
+
+def _fill(tree: _Tree, owner, code, op, k, lo, hi, push, after, selected) -> Program:
+    """The instructions whose tree nodes are ``owner``, with codes ``code``, ops, k (world units) and boxes
+    ``lo..hi``; the PUSH at row ``push[j]`` jumps to ``after[j]``, the index after its POP."""
+    n = len(owner)
     data = np.zeros((n, INST_FLOATS), dtype=np.float32)
     ints = data.view(np.int32)
-    nodes = [tree.nodes[r[1]] for r in records]
+    nodes = list(map(tree.nodes.__getitem__, owner.tolist()))
     if n:
-        code, owner, op, k, box = (np.array(col) for col in zip(*records))
-        all_lo = np.concatenate([tree.lo, np.array([b[0] for b in extra_boxes]).reshape(-1, 3)[::-1]])
-        all_hi = np.concatenate([tree.hi, np.array([b[1] for b in extra_boxes]).reshape(-1, 3)[::-1]])
-        # box -1 - j is extra box j: stored reversed after the tree's, it is row len(all) - 1 - j = box + len(all)
-        row = np.where(box >= 0, box, box + len(all_lo))
-        lo, hi = all_lo[row], all_hi[row]
-        empty = ~np.all(lo <= hi, axis=1)
-        lo, hi = np.where(empty[:, None], 0.0, lo), np.where(empty[:, None], 0.0, hi)
-        data[:, 16:19] = np.where(empty[:, None], NOWHERE, (lo + hi) / 2)
+        empty = (lo[:, 0] > hi[:, 0]) | (lo[:, 1] > hi[:, 1]) | (lo[:, 2] > hi[:, 2])
+        if empty.any():
+            lo, hi = np.where(empty[:, None], 0.0, lo), np.where(empty[:, None], 0.0, hi)
+        data[:, 16:19] = (lo + hi) / 2
+        data[empty, 16:19] = NOWHERE
         data[:, 25:28] = (hi - lo) / 2
         data[:, 23] = k
-        ids = np.array([nd.id for nd in nodes])
+        ids = tree.ids[owner]
         flags = np.isin(ids, list(selected)).astype(np.int64) * FLAG_SELECTED if selected else np.zeros(n, np.int64)
-        if jumps:
-            push, after = np.array(jumps).T
-            flags[push] |= after << JUMP_SHIFT
+        if len(push):
+            flags[push] |= np.asarray(after) << JUMP_SHIFT
         ints[:, 28], ints[:, 29], ints[:, 30], ints[:, 31] = code, op, ids, flags
         prim = code < CODE_PUSH
         pi = owner[prim]
@@ -398,16 +483,8 @@ def _pack(tree: _Tree, records, extra_boxes, jumps, selected, hints) -> Program:
         inv = np.transpose(tree.a[pi], (0, 2, 1)) / (tree.s[pi] ** 2)[:, None, None]
         b = -np.einsum("nij,nj->ni", inv, tree.t[pi])
         data[prim, 0:12] = np.concatenate([inv, b[:, :, None]], axis=2).reshape(-1, 12)
-        prim_nodes = [tree.nodes[i] for i in pi]
-        data[prim, 12:16] = np.array([_params(nd) for nd in prim_nodes]).reshape(-1, 4)
-        data[prim, 20:23] = np.array([nd.color for nd in prim_nodes]).reshape(-1, 3)
+        data[prim, 12:16] = tree.params[pi]
+        data[prim, 20:23] = tree.color[pi]
         data[prim, 24] = tree.s[pi]
-        # a HINT's up to BVH_FANOUT points: xyz of its first seven vec4s, the eighth in their w
-        for row, pts in hints.items():
-            slots = np.full((BVH_FANOUT, 3), NOWHERE)
-            slots[:len(pts)] = pts
-            data[row, 0:28] = 0.0
-            data[row, [0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, 16, 17, 18, 20, 21, 22, 24, 25, 26]] = slots[:7].ravel()
-            data[row, [3, 7, 11]] = slots[7]
     bounds = None if tree.is_empty[0] else (tree.lo[0].copy(), tree.hi[0].copy())
     return Program(data, nodes, bounds)

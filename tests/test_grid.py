@@ -1,0 +1,88 @@
+"""The array algorithms behind the flat encoding and the world grid (no GPU): each against a plain reference."""
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from copper.bench import scenes
+from copper.gpu import grid
+from copper.gpu.program import CODE_POP, CODE_PUSH, PRIM_CODES, encode
+from copper.scene import Group
+
+from random_scenes import random_scene
+
+
+def _flat_reference(node, out, top=True):
+    """(code, node id) of each instruction of the flat encoding, by walking the tree."""
+    if not isinstance(node, Group):
+        out.append((PRIM_CODES[node.kind], node.id))
+        return out
+    kids = [c for c in node.children if c.visible]
+    if top:
+        for c in kids:
+            _flat_reference(c, out, False)
+    elif kids or node.op == "intersect":
+        out.append((CODE_PUSH, node.id))
+        for c in kids:
+            _flat_reference(c, out, False)
+        out.append((CODE_POP, node.id))
+    return out
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_flat_encoding_places_every_node_in_fold_order(seed):
+    rng = np.random.default_rng(seed)
+    scene = random_scene(rng, n=int(rng.integers(1, 20)), depth=3)
+    for node in list(scene.root.walk())[1:]:
+        if rng.random() < 0.1:
+            node.visible = False
+    program = encode(scene, flat=True)
+    ints = program.data.view(np.int32)
+    assert list(zip(ints[:, 28].tolist(), ints[:, 30].tolist())) == _flat_reference(scene.root, [])
+    items = program.items
+    assert np.all(items.start[1:] > items.start[:-1])
+    assert np.array_equal(items.group, ints[items.start, 28] == CODE_PUSH)
+    # a PUSH jumps past its POP, and an item's parent encloses it
+    assert np.all(ints[items.start[items.group], 31] >> 8 == items.end[items.group])
+    inner = items.parent >= 0
+    assert np.all(items.start[items.parent[inner]] < items.start[inner])
+    assert np.all(items.end[inner] < items.end[items.parent[inner]])
+
+
+def test_block_keys_are_the_cells_of_each_block(rng):
+    dims = np.array([7, 5, 6])
+    for dtype in (np.int64, np.uint32):
+        first = rng.integers(0, dims, (40, 3))
+        span = rng.integers(1, dims - first + 1)
+        width = 1 << 24 if dtype == np.uint32 else 1000  # 32 bits: keys below 2^32, running sums wrap
+        offset = rng.integers(0, width, 40)
+        expect = [((x * dims[1] + y) * dims[2] + z) * width + o
+                  for (fx, fy, fz), (sx, sy, sz), o in zip(first, span, offset)
+                  for x in range(fx, fx + sx) for y in range(fy, fy + sy) for z in range(fz, fz + sz)]
+        keys = grid._block_keys(first, span, dims, width, offset, dtype)
+        assert keys.dtype == dtype and keys.tolist() == expect
+
+
+def test_cells_between_is_the_chessboard_distance_less_one(rng, monkeypatch):
+    for dilations in (grid.MAX_DILATIONS, 2):  # the second mostly falls back to scipy's transform
+        monkeypatch.setattr(grid, "MAX_DILATIONS", dilations)
+        for _ in range(30):
+            shape = tuple(rng.integers(1, 24, 3))
+            listed = rng.random(shape) < rng.choice([0.3, 0.02, 0.002])
+            if listed.all() or not listed.any():
+                continue
+            expect = np.maximum(ndimage.distance_transform_cdt(~listed, metric="chessboard") - 1, 0)
+            assert np.array_equal(grid._cells_between(listed), expect)
+
+
+@pytest.mark.parametrize("index", range(5))
+def test_grid_is_the_same_whichever_way_long_runs_are_found(index, monkeypatch):
+    scene = ([scenes.mixed(300, floor=False), scenes.clustered(300, floor=False)] +
+             [random_scene(np.random.default_rng(s), n=25, depth=2) for s in (101, 112, 116)])[index]
+    program = encode(scene, flat=True)
+    built = []
+    for search in (0, 1e12):  # binary search for every run longer than one instruction, or none
+        monkeypatch.setattr(grid, "SEARCH_LONG_RUNS", search)
+        built.append(grid.build(program))
+    assert built[0].dims == built[1].dims and built[0].cells > 1
+    assert np.array_equal(built[0].words, built[1].words)
