@@ -1,0 +1,62 @@
+"""Experiment (not part of the suite): time variants of render.wgsl side by side on one device.
+
+Usage: python3 benchmarks/gpu_variants.py [--size 1920x1080] [--frames 30]
+"""
+import argparse
+import os
+import sys
+
+os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp")
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "src"))
+
+from copper.bench import scenes  # noqa: E402
+from copper.bench.timing import time_frames  # noqa: E402
+from copper.gpu import shaders  # noqa: E402
+from copper.gpu.renderer import Renderer  # noqa: E402
+
+SKIP_TEST = "    if (scene_info.cull == 0u) {\n        return false;"
+VARIANTS = {
+    "current": [],
+    "no-skip": [(SKIP_TEST, "    if (true) {\n        return false;")],
+    "skip-groups-only": [(SKIP_TEST, "    if (scene_info.cull == 0u || insts[i].code.x < CODE_PUSH) {\n        return false;")],
+}
+
+
+def renderer(edits, count=False):
+    r = Renderer(accelerate=True)
+    code = shaders.source("render.wgsl")
+    for a, b in edits:
+        assert a in code, a
+        code = code.replace(a, b)
+    m = r.device.create_shader_module(code=code)
+    r.pipeline = r.device.create_compute_pipeline(layout="auto", compute={
+        "module": m, "entry_point": "render",
+        "constants": {**r.scene.constants, "COUNT_EVALUATIONS": float(count)}})
+    r.counting = count
+    return r
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--size", default="1920x1080")
+    ap.add_argument("--frames", type=int, default=30)
+    ap.add_argument("--cases", default="row:200,mixed:1000,clustered:1000,mixed:10000")
+    a = ap.parse_args()
+    size = tuple(int(v) for v in a.size.split("x"))
+    cases = [(c.split(":")[0], int(c.split(":")[1])) for c in a.cases.split(",")]
+    rs = {name: renderer(e) for name, e in VARIANTS.items()}
+    for kind, n in cases:
+        scene = scenes.build(kind, n, True, size)
+        line = [f"{kind:>9} {n:>6}"]
+        for name, r in rs.items():
+            r.resize(size)
+            r.update(scene)
+            t = time_frames(r.device, lambda e, tw, r=r: r.encode(e, tw), a.frames)
+            rc = renderer(VARIANTS[name], count=True)
+            evals = rc.render(scene, size).depth.mean()
+            line.append(f"{name} {t.median:8.3f} ms ({t.method}) {evals:6.1f} ev/px")
+        print("  ".join(line), flush=True)
+
+
+if __name__ == "__main__":
+    main()
