@@ -161,11 +161,9 @@ fn from_slot(s: Slot) -> Sample {
     return Sample(s.d, vec3f(rg, b), s.id, i32(s.b_flags >> 16u));
 }
 
-// Run `*run` of the cell lists as (first instruction, end), from `resume` on if a skip jumped past its
-// start; advances `*run`.
-fn next_run(run: ptr<function, u32>, resume: u32) -> vec2u {
-    let at = scene_info.runs_at + 2u * *run;
-    *run += 1u;
+// Run `run` of the cell lists as (first instruction, end), from `resume` on if a skip jumped past its start.
+fn cell_run(run: u32, resume: u32) -> vec2u {
+    let at = scene_info.runs_at + 2u * run;
     return vec2u(max(cells[at], resume), cells[at + 1u]);
 }
 
@@ -180,57 +178,52 @@ fn scene_sample(p: vec3f) -> Sample {
     var acc = empty_sample();   // the top of the stack, kept unpacked
     var bound = FAR;
     let cell = grid_cell(p);
-    var run = cell.run;
-    var i: u32 = 0u;
-    var end: u32 = 0u;
     var resume: u32 = 0u;
-    loop {
-        if (i >= end) {
-            if (run >= cell.end) {
+    for (var run = cell.run; run < cell.end; run++) {
+        let r = cell_run(run, resume);
+        var i = r.x;
+        bound = FAR;
+        loop {
+            if (i >= r.y) {
                 break;
             }
-            let r = next_run(&run, resume);
-            i = r.x;
-            end = r.y;
-            bound = FAR;
-            continue;
-        }
-        let code = insts[i].code;
-        let k = insts[i].color_k.w;
-        if (HINTS && code.x == CODE_HINT) {
-            bound = hint_bound(i, p);
-            i++;
-            continue;
-        }
-        let is_push = code.x == CODE_PUSH;
-        let is_pop = code.x == CODE_POP;
-        let skipped = !is_pop && skip(i, code.y, k, p, acc.d, bound);
-        var s1 = acc;
-        var s2 = empty_sample();
-        if (is_pop) {
-            sp = max(sp - 1, 0);
-            s1 = from_slot(stack_slots[sp]);
-            s2 = acc;
-        } else if (!is_push && !skipped) {
-            s2 = Sample(inst_distance(i, code.x, p), insts[i].color_k.rgb, code.z, code.w & 255);
-        }
-        let folded = fold(s1, s2, code.y, k);
-        if (!keeps_bound(code, k) || (is_push && !skipped)) {
-            bound = FAR;
-        }
-        if (is_push) {
-            if (skipped) {
-                i = u32(code.w >> 8u);
-                resume = i;
+            let code = insts[i].code;
+            let k = insts[i].color_k.w;
+            if (HINTS && code.x == CODE_HINT) {
+                bound = hint_bound(i, p);
+                i++;
                 continue;
             }
-            stack_slots[sp] = to_slot(acc);
-            sp = min(sp + 1, STACK - 1);
-            acc = empty_sample();
-        } else if (!skipped) {
-            acc = folded;
+            let is_push = code.x == CODE_PUSH;
+            let is_pop = code.x == CODE_POP;
+            let skipped = !is_pop && skip(i, code.y, k, p, acc.d, bound);
+            var s1 = acc;
+            var s2 = empty_sample();
+            if (is_pop) {
+                sp = max(sp - 1, 0);
+                s1 = from_slot(stack_slots[sp]);
+                s2 = acc;
+            } else if (!is_push && !skipped) {
+                s2 = Sample(inst_distance(i, code.x, p), insts[i].color_k.rgb, code.z, code.w & 255);
+            }
+            let folded = fold(s1, s2, code.y, k);
+            if (!keeps_bound(code, k) || (is_push && !skipped)) {
+                bound = FAR;
+            }
+            if (is_push) {
+                if (skipped) {
+                    i = u32(code.w >> 8u);
+                    resume = i;
+                    continue;
+                }
+                stack_slots[sp] = to_slot(acc);
+                sp = min(sp + 1, STACK - 1);
+                acc = empty_sample();
+            } else if (!skipped) {
+                acc = folded;
+            }
+            i++;
         }
-        i++;
     }
     acc.d = min(acc.d, cell.cap);
     return acc;
@@ -238,64 +231,60 @@ fn scene_sample(p: vec3f) -> Sample {
 
 // The distance alone: what marching and shadows need, with a stack of floats only. Every kind of
 // instruction goes through one body with one fold: where a driver runs both sides of a branch with lanes
-// masked off (lavapipe does), a step then costs one pass over it rather than one per kind.
+// masked off (lavapipe does), a step then costs one pass over it rather than one per kind. A cell's runs
+// are an outer loop rather than a refill branch in the inner one, for the same reason.
 fn scene_distance(p: vec3f) -> f32 {
     var sp: i32 = 0;
     var acc = FAR;   // the top of the stack, kept in a register
     var bound = FAR;
     let cell = grid_cell(p);
-    var run = cell.run;
-    var i: u32 = 0u;
-    var end: u32 = 0u;
-    var resume: u32 = 0u;
-    loop {
-        if (i >= end) {
-            if (run >= cell.end) {
+    var resume: u32 = 0u;   // a skipped PUSH's jump target: runs before it that it reaches into resume there
+    for (var run = cell.run; run < cell.end; run++) {
+        let r = cell_run(run, resume);
+        var i = r.x;
+        bound = FAR;
+        loop {
+            if (i >= r.y) {
                 break;
             }
-            let r = next_run(&run, resume);
-            i = r.x;
-            end = r.y;
-            bound = FAR;
-            continue;
-        }
-        let code = insts[i].code;
-        let k = insts[i].color_k.w;
-        if (HINTS && code.x == CODE_HINT) {
-            bound = hint_bound(i, p);
-            i++;
-            continue;
-        }
-        let is_push = code.x == CODE_PUSH;
-        let is_pop = code.x == CODE_POP;
-        let skipped = !is_pop && skip(i, code.y, k, p, acc, bound);
-        // a POP folds the group's result (acc) into the one below it; a primitive folds itself into acc
-        var d1 = acc;
-        var d2 = FAR;
-        if (is_pop) {
-            sp = max(sp - 1, 0);
-            d1 = stack_d[sp];
-            d2 = acc;
-        } else if (!is_push && !skipped) {
-            d2 = inst_distance(i, code.x, p);
-        }
-        let folded = fold_distance(d1, d2, code.y, k);
-        if (!keeps_bound(code, k) || (is_push && !skipped)) {
-            bound = FAR;
-        }
-        if (is_push) {
-            if (skipped) {
-                i = u32(code.w >> 8u);
-                resume = i;
+            let code = insts[i].code;
+            let k = insts[i].color_k.w;
+            if (HINTS && code.x == CODE_HINT) {
+                bound = hint_bound(i, p);
+                i++;
                 continue;
             }
-            stack_d[sp] = acc;
-            sp = min(sp + 1, STACK - 1);
-            acc = FAR;
-        } else if (!skipped) {
-            acc = folded;
+            let is_push = code.x == CODE_PUSH;
+            let is_pop = code.x == CODE_POP;
+            let skipped = !is_pop && skip(i, code.y, k, p, acc, bound);
+            // a POP folds the group's result (acc) into the one below it; a primitive folds itself into acc
+            var d1 = acc;
+            var d2 = FAR;
+            if (is_pop) {
+                sp = max(sp - 1, 0);
+                d1 = stack_d[sp];
+                d2 = acc;
+            } else if (!is_push && !skipped) {
+                d2 = inst_distance(i, code.x, p);
+            }
+            let folded = fold_distance(d1, d2, code.y, k);
+            if (!keeps_bound(code, k) || (is_push && !skipped)) {
+                bound = FAR;
+            }
+            if (is_push) {
+                if (skipped) {
+                    i = u32(code.w >> 8u);
+                    resume = i;
+                    continue;
+                }
+                stack_d[sp] = acc;
+                sp = min(sp + 1, STACK - 1);
+                acc = FAR;
+            } else if (!skipped) {
+                acc = folded;
+            }
+            i++;
         }
-        i++;
     }
     return min(acc, cell.cap);
 }
