@@ -2,9 +2,7 @@
 
 import numpy as np
 import pytest
-from scipy import ndimage
 
-from copper.bench import scenes
 from copper.gpu import grid
 from copper.gpu.program import CODE_POP, CODE_PUSH, PRIM_CODES, encode
 from copper.scene import Group
@@ -61,28 +59,3 @@ def test_block_keys_are_the_cells_of_each_block(rng):
                   for x in range(fx, fx + sx) for y in range(fy, fy + sy) for z in range(fz, fz + sz)]
         keys = grid._block_keys(first, span, dims, width, offset, dtype)
         assert keys.dtype == dtype and keys.tolist() == expect
-
-
-def test_cells_between_is_the_chessboard_distance_less_one(rng, monkeypatch):
-    for dilations in (grid.MAX_DILATIONS, 2):  # the second mostly falls back to scipy's transform
-        monkeypatch.setattr(grid, "MAX_DILATIONS", dilations)
-        for _ in range(30):
-            shape = tuple(rng.integers(1, 24, 3))
-            listed = rng.random(shape) < rng.choice([0.3, 0.02, 0.002])
-            if listed.all() or not listed.any():
-                continue
-            expect = np.maximum(ndimage.distance_transform_cdt(~listed, metric="chessboard") - 1, 0)
-            assert np.array_equal(grid._cells_between(listed), expect)
-
-
-@pytest.mark.parametrize("index", range(5))
-def test_grid_is_the_same_whichever_way_long_runs_are_found(index, monkeypatch):
-    scene = ([scenes.mixed(300, floor=False), scenes.clustered(300, floor=False)] +
-             [random_scene(np.random.default_rng(s), n=25, depth=2) for s in (101, 112, 116)])[index]
-    program = encode(scene, flat=True)
-    built = []
-    for search in (0, 1e12):  # binary search for every run longer than one instruction, or none
-        monkeypatch.setattr(grid, "SEARCH_LONG_RUNS", search)
-        built.append(grid.build(program))
-    assert built[0].dims == built[1].dims and built[0].cells > 1
-    assert np.array_equal(built[0].words, built[1].words)

@@ -44,7 +44,6 @@ MAX_DIM = 4096
 SMOOTH_REACH = 1.25  # a smooth op of radius k reaches k beyond its box, and lowers the value by k / 4
 INTERSECT = OP_CODES["intersect"]
 STACK_LEVELS = STACK + 1  # nesting is at most this deep
-SEARCH_LONG_RUNS = 16  # runs longer than one instruction are searched for while fewer than 1 in this many
 
 
 @dataclass
@@ -115,39 +114,6 @@ def _unique_sorted(keys: np.ndarray) -> np.ndarray:
     keep = np.ones(len(keys), bool)
     np.not_equal(keys[1:], keys[:-1], out=keep[1:])
     return keys.take(np.flatnonzero(keep))  # (an index array: a boolean mask this irregular is slower)
-
-
-def _dilate(a: np.ndarray) -> np.ndarray:
-    """``a`` (bool, 3D) grown by one cell along every axis and diagonal (a 3x3x3 cube), an axis at a time."""
-    for axis in range(3):
-        b = a.copy()
-        lo = [slice(None)] * 3
-        hi = [slice(None)] * 3
-        lo[axis], hi[axis] = slice(1, None), slice(None, -1)
-        b[tuple(lo)] |= a[tuple(hi)]
-        b[tuple(hi)] |= a[tuple(lo)]
-        a = b
-    return a
-
-
-MAX_DILATIONS = 32  # about what scipy's distance transform costs, in dilations of a large grid
-
-
-def _cells_between(listed: np.ndarray) -> np.ndarray:
-    """For each cell, how many whole cells lie between it and the nearest listed one (chessboard distance
-    less one, 0 for listed cells and their neighbours); ``listed`` has some True and some False.
-
-    A cell k cells away is outside the first k - 1 dilations of ``listed``, so summing the cells outside
-    each dilation counts it k - 1 times. Scenes are mostly dense, so a few cheap boolean dilations cover
-    the grid; where they do not, scipy's chamfer transform (the same distances) takes over."""
-    between = np.zeros(listed.shape, np.int32)
-    reached = listed
-    for _ in range(MAX_DILATIONS):
-        reached = _dilate(reached)
-        if reached.all():
-            return between
-        between += ~reached
-    return np.maximum(ndimage.distance_transform_cdt(~listed, metric="chessboard") - 1, 0)
 
 
 def build(program: Program) -> Grid:
@@ -231,13 +197,12 @@ def build(program: Program) -> Grid:
         shell_keys += [row + start[shell_item].astype(key_type), row + (end[shell_item] - 1).astype(key_type)]
 
     # intersections: every cell their parent is listed in (the top level: all of them)
-    inter_keys, inter_items = [], []
+    inter_keys = []
     inter = np.flatnonzero(active & intersect)
     at_top, inner = inter[top[inter]], inter[~top[inter]]
     if len(at_top):
         every = np.arange(n_cells)[None, :] * width
         inter_keys.append((every + start[at_top][:, None]).ravel().astype(key_type))
-        inter_items.append(np.repeat(at_top, n_cells))
     if len(inner) and shell_items:
         shell_cell, shell_item = np.concatenate(shell_cells), np.concatenate(shell_items)
         kids = np.bincount(items.parent[inner], minlength=n)  # how many intersections each group holds
@@ -250,36 +215,16 @@ def build(program: Program) -> Grid:
         inner = inner[kid]
         row = np.repeat(shell_cell.astype(key_type), per_shell) * width
         inter_keys.append(row + start[inner].astype(key_type))
-        inter_items.append(inner)
 
     # runs of instructions, sorted by cell and then position: a leaf's whole range; a shell's PUSH and POP.
     # Where a run stops, as a key, is one instruction on, but the whole range on for a leaf group or an
-    # intersection. Those are mostly few, and found in the sorted keys by binary search; where they are
-    # many, every run's length is looked up by its instruction instead.
-    length = end - start
-    long_leaves = np.flatnonzero(length[chosen] > 1)
-    long_inter = [np.flatnonzero(length[it] > 1) for it in inter_items]
-    parts = [leaf_keys, *shell_keys, *inter_keys]
-    n_long = per_leaf[long_leaves].sum() + sum(map(len, long_inter))
-    search = SEARCH_LONG_RUNS * n_long < sum(map(len, parts))
-    if search:
-        long = chosen[long_leaves]
-        long_keys = [_block_keys(first[long_leaves], span[long_leaves], dims, width, start[long], key_type)]
-        long_length = [np.repeat(length[long], per_leaf[long_leaves])]
-        for keys, it, j in zip(inter_keys, inter_items, long_inter):
-            long_keys.append(keys[j])
-            long_length.append(length[it[j]])
-    runs = np.concatenate(parts)
-    del parts, leaf_keys, shell_keys, inter_keys, inter_items  # (a large scene's are large: keep few)
+    # intersection: looked up by the run's first instruction.
+    runs = np.concatenate([leaf_keys, *shell_keys, *inter_keys])
+    del leaf_keys, shell_keys, inter_keys  # (a large scene's are large: keep few)
     runs.sort()
-    stop = runs + 1
-    if search:
-        more = np.concatenate(long_length).astype(key_type) - 1
-        stop[np.searchsorted(runs, np.concatenate(long_keys))] += more
-    else:
-        lengths = np.ones(width, key_type)
-        lengths[start[leaf]] = length[leaf]
-        stop += lengths.take(runs - (runs // width) * width) - 1
+    lengths = np.ones(width, key_type)
+    lengths[start[leaf]] = (end - start)[leaf]
+    stop = runs + lengths.take(runs - (runs // width) * width)
     # runs that continue one another merge: a run continuing run j starts at key stop[j] (a run ends by the
     # end of the list, so that key is in run j's cell)
     new_run = np.ones(len(runs), bool)
@@ -308,7 +253,8 @@ def build(program: Program) -> Grid:
     elif listed.all():
         clear = np.full(n_cells, margin)
     else:  # empty cells: the margin plus the whole cells between them and the nearest listed one
-        clear = margin + _cells_between(listed).ravel() * float(cell.min())
+        between = np.maximum(ndimage.distance_transform_cdt(~listed, metric="chessboard") - 1, 0)
+        clear = margin + between.ravel() * float(cell.min())
 
     words = np.zeros(4 * n_cells + 2 * len(run_first), dtype=np.uint32)
     head = words[:4 * n_cells].reshape(n_cells, 4)
