@@ -194,6 +194,10 @@ class _Tree:
     def level(self, d: int) -> slice:
         return slice(self.levels[d], self.levels[d + 1])
 
+    def parents(self, d: int) -> np.ndarray:
+        """The groups whose children are depth ``d``, in order: their children ranges tile the level."""
+        return np.flatnonzero(self.count[self.level(d - 1)] > 0) + self.levels[d - 1]
+
     def _transforms(self, pos: np.ndarray, quat: np.ndarray, scale: np.ndarray) -> None:
         """World map of each node's frame: world = A @ local + t, A = s R (composed down the tree)."""
         n = len(self.nodes)
@@ -240,7 +244,7 @@ class _Tree:
         lo, hi = self.lo[kids], self.hi[kids]
         full = (lo[:, 0] <= hi[:, 0]) & (lo[:, 1] <= hi[:, 1]) & (lo[:, 2] <= hi[:, 2])
         j = np.arange(kids.stop - kids.start)
-        groups = np.flatnonzero(self.count[self.level(d - 1)] > 0) + self.levels[d - 1]
+        groups = self.parents(d)
         begin, count = self.first[groups] - kids.start, self.count[groups]  # children begin:begin + count
         used = full & (self.op[kids] == OP_CODES["union"])
         cut = (self.op[kids] == OP_CODES["intersect"]) & ~full
@@ -380,7 +384,7 @@ def _encode_flat(tree: _Tree, selected) -> Program:
         kids = tree.level(d)
         if kids.start == kids.stop:
             continue
-        groups = np.nonzero(tree.count[tree.level(d - 1)] > 0)[0] + tree.levels[d - 1]
+        groups = tree.parents(d)
         size[groups] += np.add.reduceat(size[kids], tree.first[groups] - kids.start)
     start = np.zeros(n, np.int64)
     if tree.group[0]:
