@@ -1,19 +1,47 @@
 #!/usr/bin/env bash
-# The benchmark run on a lent NVIDIA GPU (see ../shared/GPU.md): the original's row first (the headline
-# ratios), then the mixed and clustered scenes, then mesh export, each in its own time box so one slow part
-# cannot lose the rest (about 400 s in all). The seed modes run on the row only (they take about 30 s to
-# compile a mixed scene of 200), brute force up to N = 1000.
-# Usage on the GPU machine: source .gpu/env.sh; benchmarks/gpu_bench.sh OUTDIR
+# The benchmark run on a lent NVIDIA GPU (see ../shared/GPU.md), each part in its own time box so that one
+# slow part cannot lose the rest. Usage on the GPU machine:
+#   source .gpu/env.sh; benchmarks/gpu_bench.sh [full|short|min] OUTDIR
+# full (about 400 s): the original's row with the floor off and on (the headline ratios), then the mixed and
+#   clustered scenes (brute force to N = 200, Copper to 10000), then mesh export to 1024³;
+# short (about 265 s): floor on only, no brute force above N = 200;
+# min (about 120 s): the headline figures only, for the last minutes of device time.
+# The seed modes run on the row only (they take about 30 s to compile a mixed scene of 200).
+# benchmarks/merge_results.py OUTDIR PREFIX turns the JSON files into one table and plot.
 set -u
-out=${1:-results}
+size=${1:-full}
+out=${2:-results}
 mkdir -p "$out"
 python3 -c "import wgpu; print(wgpu.gpu.request_adapter_sync(power_preference='high-performance').info)"
-bench="python3 -m copper bench --seed-max-n 200 --frames 50"
-timeout 100 $bench --scenes row --n 20,200,1000 --floor off,on --json "$out/row.json" 2>&1 | tee "$out/row.txt"
-timeout 30 $bench --scenes row --n 5000,10000 --floor on --modes copper --json "$out/row-big.json" 2>&1 | tee "$out/row-big.txt"
-for scene in mixed clustered; do
-  timeout 30 $bench --scenes $scene --n 20,200 --floor on --modes brute --json "$out/$scene-brute.json" 2>&1 | tee "$out/$scene-brute.txt"
-  timeout 50 $bench --scenes $scene --n 20,200,1000,5000,10000 --floor on --modes copper --json "$out/$scene.json" 2>&1 | tee "$out/$scene.txt"
-done
-timeout 100 python3 benchmarks/bench_mesh.py --resolutions 128,256,512,1024 --max-seconds 30 \
-  --json "$out/mesh.json" 2>&1 | tee "$out/mesh.txt"
+bench="python3 -m copper bench --seed-max-n 200"
+mesh="python3 benchmarks/bench_mesh.py"
+run() {  # run SECONDS NAME ARGS...: a timed part, its output to NAME.txt and NAME.json
+  local t=$1 name=$2
+  shift 2
+  timeout "$t" "$@" --json "$out/$name.json" 2>&1 | tee "$out/$name.txt"
+}
+case $size in
+  full)
+    run 100 row $bench --frames 50 --scenes row --n 20,200,1000 --floor off,on
+    run 30 row-big $bench --frames 50 --scenes row --n 5000,10000 --floor on --modes copper
+    for scene in mixed clustered; do
+      run 30 $scene-brute $bench --frames 50 --scenes $scene --n 20,200 --floor on --modes brute
+      run 50 $scene $bench --frames 50 --scenes $scene --n 20,200,1000,5000,10000 --floor on --modes copper
+    done
+    run 100 mesh $mesh --resolutions 128,256,512,1024 --max-seconds 30 ;;
+  short)
+    run 75 row $bench --frames 50 --floor on --scenes row --n 20,200,1000
+    run 25 mixed-brute $bench --frames 50 --floor on --scenes mixed --n 20,200 --modes brute --no-edits
+    for scene in mixed clustered row; do
+      run 35 $scene-copper $bench --frames 50 --floor on --scenes $scene --n 20,1000,5000,10000 --modes copper
+    done
+    run 60 mesh $mesh --resolutions 128,256,512,1024 --max-seconds 20 ;;
+  min)
+    run 50 row $bench --frames 30 --floor on --scenes row --n 20,200 --no-edits
+    run 30 mixed-copper $bench --frames 30 --floor on --scenes mixed --n 20,1000,10000 --modes copper
+    run 15 clustered-copper $bench --frames 30 --floor on --scenes clustered,row --n 1000 --modes copper
+    run 35 mesh $mesh --resolutions 512,1024 --max-seconds 15 ;;
+  *)
+    echo "usage: benchmarks/gpu_bench.sh [full|short|min] OUTDIR" >&2
+    exit 2 ;;
+esac
