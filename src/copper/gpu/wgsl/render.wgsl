@@ -222,28 +222,27 @@ fn render(@builtin(global_invocation_id) gid: vec3u) {
     }
     let shadow = select(1.0, shadow_factor(sh.res), hit && wants_shadow(p, n));
 
-    let pix = vec2i(gid.xy);
-    if (!hit) {
-        let sky = mix(params.bg_bottom.rgb, params.bg_top.rgb, clamp(rd.y * 0.5 + 0.5, 0.0, 1.0));
-        textureStore(out_color, pix, vec4f(sky, 1.0));
-        textureStore(out_depth, pix, vec4f(select(1e30, f32(evaluations), COUNT_EVALUATIONS), 0.0, 0.0, 0.0));
-        textureStore(out_id, pix, vec4i(-1, 0, 0, 0));
-        return;
-    }
-    var color: vec3f;
-    var id = FLOOR_ID;
-    if (on_floor) {
-        color = shade(p, n, -rd, floor_color(p, t * pixel_angle), shadow);
-    } else {
-        let s = scene_sample(p);
-        id = s.id;
-        var base = s.color;
-        if ((s.flags & 1) != 0) {
-            base = mix(base, vec3f(1.0, 0.6, 0.1), 0.35);  // selected: tint towards orange
+    var color = mix(params.bg_bottom.rgb, params.bg_top.rgb, clamp(rd.y * 0.5 + 0.5, 0.0, 1.0));
+    var id = -1;
+    var depth = 1e30;
+    if (hit) {
+        depth = t;
+        id = FLOOR_ID;
+        var base: vec3f;
+        if (on_floor) {
+            base = floor_color(p, t * pixel_angle);
+        } else {
+            let s = scene_sample(p);
+            id = s.id;
+            base = s.color;
+            if ((s.flags & 1) != 0) {
+                base = mix(base, vec3f(1.0, 0.6, 0.1), 0.35);  // selected: tint towards orange
+            }
         }
-        color = shade(p, n, -rd, base, shadow);
+        color = clamp(shade(p, n, -rd, base, shadow), vec3f(0.0), vec3f(1.0));
     }
-    textureStore(out_color, pix, vec4f(clamp(color, vec3f(0.0), vec3f(1.0)), 1.0));
-    textureStore(out_depth, pix, vec4f(select(t, f32(evaluations), COUNT_EVALUATIONS), 0.0, 0.0, 0.0));
+    let pix = vec2i(gid.xy);
+    textureStore(out_color, pix, vec4f(color, 1.0));
+    textureStore(out_depth, pix, vec4f(select(depth, f32(evaluations), COUNT_EVALUATIONS), 0.0, 0.0, 0.0));
     textureStore(out_id, pix, vec4i(id, 0, 0, 0));
 }
