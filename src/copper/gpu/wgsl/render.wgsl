@@ -103,6 +103,11 @@ fn shadow_factor(res: f32) -> f32 {
     return r * r * (3.0 - 2.0 * r);
 }
 
+// The four taps of the tetrahedron gradient, (1,-1,-1), (-1,-1,1), (-1,1,-1), (1,1,1), by arithmetic
+fn tap(i: u32) -> vec3f {
+    return vec3f(select(-1.0, 1.0, i == 0u || i == 3u), select(-1.0, 1.0, i >= 2u), select(-1.0, 1.0, i == 1u || i == 3u));
+}
+
 fn floor_color(p: vec3f, footprint: f32) -> vec3f {
     // dark grey with lighter lines on the integer grid, widened with distance against aliasing
     let g = abs(fract(p.xz + 0.5) - 0.5);
@@ -152,8 +157,6 @@ fn render(@builtin(global_invocation_id) gid: vec3u) {
     var n = vec3f(0.0);
     var h = 0.0;              // the normal's tap offset
     var sh = Shadow(ro, rd, 0.0, 0.0, 1.0);
-    let taps = array<vec3f, 4>(vec3f(1.0, -1.0, -1.0), vec3f(-1.0, -1.0, 1.0), vec3f(-1.0, 1.0, -1.0),
-                               vec3f(1.0, 1.0, 1.0));
     var missed = t > t_end || params.max_steps == 0u;
     loop {
         if (missed) {
@@ -188,7 +191,7 @@ fn render(@builtin(global_invocation_id) gid: vec3u) {
         if (phase == PHASE_MARCH) {
             q = ro + rd * t;
         } else if (phase < PHASE_SHADOW) {
-            q = p + taps[phase - PHASE_NORMAL] * h;
+            q = p + tap(phase - PHASE_NORMAL) * h;
         } else {
             q = sh.origin + sh.dir * sh.t;
         }
@@ -206,7 +209,7 @@ fn render(@builtin(global_invocation_id) gid: vec3u) {
                 missed = t > t_end || steps >= params.max_steps;
             }
         } else if (phase < PHASE_SHADOW) {
-            n += taps[phase - PHASE_NORMAL] * d;
+            n += tap(phase - PHASE_NORMAL) * d;
             phase++;
             if (phase == PHASE_SHADOW) {
                 n = normalize(n);
