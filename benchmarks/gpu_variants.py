@@ -19,7 +19,12 @@ VARIANTS = {
     "current": [],
     "no-skip": [(SKIP_TEST, "    if (true) {\n        return false;")],
     "skip-groups-only": [(SKIP_TEST, "    if (scene_info.cull == 0u || insts[i].code.x < CODE_PUSH) {\n        return false;")],
+    # what the private stacks' zero-initialisation costs (the benchmark's scenes nest at most STACK_4 deep)
+    "stack-4": [("const STACK: i32 = 16;", "const STACK: i32 = 4;")],
+    # one warp a workgroup instead of two
+    "wg-8x4": [("@compute @workgroup_size(8, 8)", "@compute @workgroup_size(8, 4)")],
 }
+STACK_4 = 3
 
 
 def renderer(edits, count=False):
@@ -33,7 +38,24 @@ def renderer(edits, count=False):
         "module": m, "entry_point": "render",
         "constants": {**r.scene.constants, "COUNT_EVALUATIONS": float(count)}})
     r.counting = count
+    wg = next((b for a, b in edits if a.startswith("@compute @workgroup_size")), None)
+    if wg:
+        gx, gy = (int(v) for v in wg.split("(")[1].rstrip(")").split(","))
+
+        def encode(encoder, timestamp_writes=None, r=r):
+            w, h = r.size
+            cp = encoder.begin_compute_pass(**({"timestamp_writes": timestamp_writes} if timestamp_writes else {}))
+            cp.set_pipeline(r.pipeline)
+            cp.set_bind_group(0, r._bind_group())
+            cp.dispatch_workgroups(-(-w // gx), -(-h // gy), 1)
+            cp.end()
+        r.encode = encode
     return r
+
+
+def _depth(node) -> int:
+    kids = getattr(node, "children", None)
+    return 1 + max((_depth(c) for c in kids), default=0) if kids is not None else 0
 
 
 def main():
@@ -47,6 +69,8 @@ def main():
     rs = {name: renderer(e) for name, e in VARIANTS.items()}
     for kind, n in cases:
         scene = scenes.build(kind, n, True, size)
+        depth = max(_depth(scene.root) - 1, 0)  # the root group is not pushed
+        assert depth <= STACK_4, f"{kind} {n} nests {depth} deep: stack-4 would not hold it"
         line = [f"{kind:>9} {n:>6}"]
         for name, r in rs.items():
             r.resize(size)
