@@ -102,6 +102,8 @@ fn inst_distance(i: u32, kind: i32, p: vec3f) -> f32 {
 //
 // In a run of hard unions, `bound` is an upper bound of the level's result (from its HINT): a part whose
 // box is farther than it cannot hold the level's minimum, whichever part comes first in the list.
+//
+// Which instructions are tested: see tested().
 fn skip(i: u32, op: i32, k: f32, p: vec3f, d1: f32, bound: f32) -> bool {
     if (scene_info.cull == 0u) {
         return false;
@@ -118,6 +120,14 @@ fn skip(i: u32, op: i32, k: f32, p: vec3f, d1: f32, bound: f32) -> bool {
         return dbox >= k - d1;
     }
     return false;
+}
+
+// Whether an instruction's box is tested before it is folded in. A POP has nothing to test. In a flat
+// encoding (HINTS off: the world grid's cell lists) only groups are: a primitive is listed because its box
+// comes near the cell, so its test seldom spares the evaluation and costs about as much (measured on an
+// H100 and on lavapipe, README).
+fn tested(code: i32) -> bool {
+    return code == CODE_PUSH || (HINTS && code != CODE_POP);
 }
 
 // The distance to the nearest of a HINT's points: each lies inside a part of the level (a primitive's
@@ -196,7 +206,7 @@ fn scene_sample(p: vec3f) -> Sample {
             }
             let is_push = code.x == CODE_PUSH;
             let is_pop = code.x == CODE_POP;
-            let skipped = !is_pop && skip(i, code.y, k, p, acc.d, bound);
+            let skipped = tested(code.x) && skip(i, code.y, k, p, acc.d, bound);
             var s1 = acc;
             var s2 = empty_sample();
             if (is_pop) {
@@ -256,7 +266,7 @@ fn scene_distance(p: vec3f) -> f32 {
             }
             let is_push = code.x == CODE_PUSH;
             let is_pop = code.x == CODE_POP;
-            let skipped = !is_pop && skip(i, code.y, k, p, acc, bound);
+            let skipped = tested(code.x) && skip(i, code.y, k, p, acc, bound);
             // a POP folds the group's result (acc) into the one below it; a primitive folds itself into acc
             var d1 = acc;
             var d2 = FAR;
