@@ -11,19 +11,23 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "src"))
 
 from copper.bench import scenes  # noqa: E402
 from copper.bench.timing import time_frames  # noqa: E402
-from copper.gpu import shaders  # noqa: E402
+from copper.gpu import grid, shaders  # noqa: E402
 from copper.gpu.renderer import Renderer  # noqa: E402
 
 SKIP_TEST = "    if (scene_info.cull == 0u) {\n        return false;"
+TESTED = "    return code == CODE_PUSH || (HINTS && code != CODE_POP);"
 VARIANTS = {
     "current": [],
     "no-skip": [(SKIP_TEST, "    if (true) {\n        return false;")],
-    "skip-groups-only": [(SKIP_TEST, "    if (scene_info.cull == 0u || insts[i].code.x < CODE_PUSH) {\n        return false;")],
+    # primitives' boxes tested too, in the grid's cell lists (before 2026-12-15)
+    "test-primitives": [(TESTED, "    return code != CODE_POP;")],
     # what the private stacks' zero-initialisation costs (the benchmark's scenes nest at most STACK_4 deep)
     "stack-4": [("const STACK: i32 = 16;", "const STACK: i32 = 4;")],
-    # one warp a workgroup instead of two
-    "wg-8x4": [("@compute @workgroup_size(8, 8)", "@compute @workgroup_size(8, 4)")],
+    # a finer world grid (the shader as it is)
+    "cells-32": [],
 }
+CELLS = {"cells-32": 32}  # grid.CELLS_PER_PRIMITIVE for a variant
+DEFAULT_CELLS = grid.CELLS_PER_PRIMITIVE
 STACK_4 = 3
 
 
@@ -38,18 +42,6 @@ def renderer(edits, count=False):
         "module": m, "entry_point": "render",
         "constants": {**r.scene.constants, "COUNT_EVALUATIONS": float(count)}})
     r.counting = count
-    wg = next((b for a, b in edits if a.startswith("@compute @workgroup_size")), None)
-    if wg:
-        gx, gy = (int(v) for v in wg.split("(")[1].rstrip(")").split(","))
-
-        def encode(encoder, timestamp_writes=None, r=r):
-            w, h = r.size
-            cp = encoder.begin_compute_pass(**({"timestamp_writes": timestamp_writes} if timestamp_writes else {}))
-            cp.set_pipeline(r.pipeline)
-            cp.set_bind_group(0, r._bind_group())
-            cp.dispatch_workgroups(-(-w // gx), -(-h // gy), 1)
-            cp.end()
-        r.encode = encode
     return r
 
 
@@ -73,11 +65,13 @@ def main():
         assert depth <= STACK_4, f"{kind} {n} nests {depth} deep: stack-4 would not hold it"
         line = [f"{kind:>9} {n:>6}"]
         for name, r in rs.items():
+            grid.CELLS_PER_PRIMITIVE = CELLS.get(name, DEFAULT_CELLS)
             r.resize(size)
             r.update(scene)
             t = time_frames(r.device, lambda e, tw, r=r: r.encode(e, tw), a.frames)
             rc = renderer(VARIANTS[name], count=True)
             evals = rc.render(scene, size).depth.mean()
+            grid.CELLS_PER_PRIMITIVE = DEFAULT_CELLS
             line.append(f"{name} {t.median:8.3f} ms ({t.method}) {evals:6.1f} ev/px")
         print("  ".join(line), flush=True)
 
