@@ -8,6 +8,8 @@
 # min (about 120 s): the headline figures only, for the last minutes of device time.
 # The seed modes run on the row only (they take about 30 s to compile a mixed scene of 200).
 # benchmarks/merge_results.py OUTDIR PREFIX turns the JSON files into one table and plot.
+# At the end OUTDIR is also packed into OUTDIR.tgz: the lent machine returns only a few files, so a
+# command there should keep just the archive (rm -rf OUTDIR) and the log.
 set -u
 size=${1:-full}
 out=${2:-results}
@@ -45,3 +47,4 @@ case $size in
     echo "usage: benchmarks/gpu_bench.sh [full|short|min] OUTDIR" >&2
     exit 2 ;;
 esac
+tar czf "$out.tgz" -C "$(dirname "$out")" "$(basename "$out")"
