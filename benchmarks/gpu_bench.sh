@@ -2,10 +2,10 @@
 # The benchmark run on a lent NVIDIA GPU (see ../shared/GPU.md), each part in its own time box so that one
 # slow part cannot lose the rest. Usage on the GPU machine:
 #   source .gpu/env.sh; benchmarks/gpu_bench.sh [full|short|min] OUTDIR
-# full (about 400 s): the original's row with the floor off and on (the headline ratios), then the mixed and
-#   clustered scenes (brute force to N = 200, Copper to 10000), then mesh export to 1024³;
-# short (about 265 s): floor on only, no brute force above N = 200;
-# min (about 120 s): the headline figures only, for the last minutes of device time.
+# full (144 s on an H100 on 2026-12-15; its time boxes allow up to about 400 s): the original's row with
+#   the floor off and on (the headline ratios), then the mixed and clustered scenes (brute force to N = 200, Copper to 10000), then mesh export to 1024³;
+# short (time boxes up to about 265 s): floor on only, no brute force above N = 200;
+# min (time boxes up to about 120 s): the headline figures only, for the last minutes of device time.
 # The seed modes run on the row only (they take about 30 s to compile a mixed scene of 200).
 # benchmarks/merge_results.py OUTDIR PREFIX turns the JSON files into one table and plot.
 # At the end OUTDIR is also packed into OUTDIR.tgz: the lent machine returns only a few files, so a
