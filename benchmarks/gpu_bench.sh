@@ -3,7 +3,8 @@
 # slow part cannot lose the rest. Usage on the GPU machine:
 #   source .gpu/env.sh; benchmarks/gpu_bench.sh [full|short|min] OUTDIR
 # full (144 s on an H100 on 2026-12-15; its time boxes allow up to about 400 s): the original's row with
-#   the floor off and on (the headline ratios), then the mixed and clustered scenes (brute force to N = 200, Copper to 10000), then mesh export to 1024³;
+#   the floor off and on (the headline ratios), then the mixed and clustered scenes (brute force to
+#   N = 200, Copper to 10000), then mesh export to 1024³;
 # short (time boxes up to about 265 s): floor on only, no brute force above N = 200;
 # min (time boxes up to about 120 s): the headline figures only, for the last minutes of device time.
 # The seed modes run on the row only (they take about 30 s to compile a mixed scene of 200).
