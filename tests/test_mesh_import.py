@@ -283,6 +283,47 @@ def _damaged(m, rng):
     return np.concatenate([f, f[:10]])
 
 
+def _triangle_set(vertices, faces) -> set:
+    return {tuple(sorted(map(tuple, t))) for t in np.asarray(vertices)[faces].round(12).tolist()}
+
+
+def test_clean_merges_a_triangle_soup_and_drops_bad_faces():
+    """An STL-like soup (3 vertices a face, some at -0.0) with duplicate faces in other corner orders, a
+    face with a repeated corner and a zero-area one cleans to the indexed mesh it came from."""
+    m = MESHES["box"]()  # corners at 0: -0.0 and 0.0 must merge
+    soup = m.vertices[m.faces].reshape(-1, 3)
+    soup = np.where(soup == 0, np.where(np.arange(len(soup))[:, None] % 2, -0.0, 0.0), soup)
+    assert np.signbit(soup).sum() > np.signbit(m.vertices[m.faces]).sum()
+    f = np.arange(len(soup)).reshape(-1, 3)
+    a, b, c = m.faces[0]
+    extra = np.array([f[3][[1, 2, 0]], f[5][[2, 1, 0]], [f[0, 0], f[0, 0], f[0, 1]]])
+    mid = len(soup)  # a zero-area face: the midpoint of an edge
+    soup = np.concatenate([soup, [(m.vertices[a] + m.vertices[b]) / 2]])
+    extra = np.concatenate([extra, [[f[0, 0], f[0, 1], mid]]])
+    v, faces = mf.clean(soup, np.concatenate([f, extra]))
+    assert len(v) == len(m.vertices) and len(faces) == len(m.faces)
+    assert _triangle_set(v, faces) == _triangle_set(m.vertices, m.faces)
+    assert trimesh.Trimesh(v, faces, process=False).is_winding_consistent
+
+
+def test_first_equal_survives_a_hash_collision_and_large_indices():
+    """Two points crafted to share the merge's 64-bit hash stay apart; faces naming vertices past the
+    single-key limit are deduplicated as below it."""
+    x1, y1, x2, z = 3, 5, 11, 7
+    a, b = -7046029254386353131, -4658895280553007687
+    wrap = lambda n: (n + (1 << 63)) % (1 << 64) - (1 << 63)  # noqa: E731
+    y2 = wrap(((x1 * a) ^ (y1 * b) ^ (x2 * a)) % (1 << 64) * pow(b % (1 << 64), -1, 1 << 64))
+    bits = np.array([[x1, y1, z], [x2, y2, z], [x1, y1, z], [x2, y2, z]], np.int64)
+    h = [wrap(wrap(r[0] * a) ^ wrap(r[1] * b)) for r in bits.tolist()]
+    assert h[0] == h[1]  # the collision is real
+    assert mf._first_equal(bits.view(np.float64)).tolist() == [0, 1, 0, 1]
+    f = MESHES["torus"]().faces
+    f = np.concatenate([f, f[:5][:, ::-1], f[7:9][:, [1, 2, 0]]])
+    keep = mf._first_of_each(f)
+    assert keep.sum() == len(f) - 7 and keep[: len(f) - 7].all()
+    assert np.array_equal(mf._first_of_each(f + 3_000_000), keep)
+
+
 @pytest.mark.parametrize("name", sorted(MESHES))
 def test_gpu_builder_gives_the_cpu_grid(name, rng):
     from copper.gpu import mesh_build

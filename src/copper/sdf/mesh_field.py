@@ -100,21 +100,69 @@ def parse_mesh(data: bytes, kind: str, source: str) -> tuple[np.ndarray, np.ndar
 def clean(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Vertices merged (equal coordinates), faces with a repeated corner or no area dropped, and duplicate
     faces (the same corners in any order), windings made consistent per connected piece, unused vertices
-    dropped. Array operations throughout (trimesh's equivalents take seconds a million faces)."""
+    dropped; vertices and faces keep their order (the first of equal ones). Array operations throughout,
+    sorts of one int64 key an element where they can (trimesh's equivalents take seconds a million faces)."""
     v = np.ascontiguousarray(vertices, np.float64) + 0.0  # -0.0 as 0.0, so equal points merge
-    _, first, inverse = np.unique(v.view(np.dtype((np.void, 24))).ravel(), return_index=True, return_inverse=True)
-    f = first[inverse][faces]  # every corner named by the first vertex at its point
-    tri = v[f]
-    area = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    f = f[(f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 2] != f[:, 0]) & np.any(area != 0, axis=1)]
-    s = np.sort(f, axis=1)
-    nv = int(f.max(initial=0)) + 1
-    rows = s[:, 0] * nv * nv + s[:, 1] * nv + s[:, 2] if nv < 2_000_000 else s  # one int64 a face if it fits
-    _, keep = np.unique(rows, axis=0 if rows.ndim == 2 else None, return_index=True)
-    f = f[np.sort(keep)]
-    f = _consistent(f)
-    used, f = np.unique(f, return_inverse=True)
-    return v[used], f.reshape(-1, 3).astype(np.int64)
+    v, f = _compact(v, _first_equal(v)[faces])  # every corner named by the first vertex at its point
+    a, b, c = f[:, 0], f[:, 1], f[:, 2]
+    p = np.take(v, a, axis=0)
+    area = np.cross(np.take(v, b, axis=0) - p, np.take(v, c, axis=0) - p)
+    f = f[(a != b) & (b != c) & (c != a) & np.any(area != 0, axis=1)]
+    f = _consistent(f[_first_of_each(f)])
+    v, f = _compact(v, f)
+    return v, f.astype(np.int64)
+
+
+def _compact(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The vertices that faces ``f`` use, in their order, and ``f`` naming them."""
+    used = np.zeros(len(v), bool)
+    used[f] = True
+    return v[used], (np.cumsum(used) - 1)[f]
+
+
+def _first_equal(v: np.ndarray) -> np.ndarray:
+    """For each row of ``v`` (N, 3) float64, the index of the first row with the same bits: by sorting a
+    64-bit hash of the bits, checked (exact: rows of equal hash must be equal, else a sort of all 3)."""
+    bits = v.view(np.int64)
+    h = bits[:, 0] * np.int64(-7046029254386353131)  # multiply-xor mixing, wrapping in int64
+    h ^= bits[:, 1] * np.int64(-4658895280553007687)
+    h ^= bits[:, 2] * np.int64(0x27D4EB2F165667C5)
+    order = np.argsort(h)
+    hs, bs = h[order], np.take(bits, order, axis=0)  # take: 3x faster than indexing rows
+    same = hs[1:] == hs[:-1]
+    if not np.array_equal(same, _rows_equal(bs)):  # a collision: two points, one hash
+        order = np.lexsort(bits.T[::-1])
+        same = _rows_equal(np.take(bits, order, axis=0))
+    starts = np.flatnonzero(np.concatenate([[True], ~same]))
+    group = np.cumsum(np.concatenate([[0], ~same]))
+    first = np.empty(len(v), np.int64)
+    first[order] = np.minimum.reduceat(order, starts)[group]
+    return first
+
+
+def _rows_equal(x: np.ndarray) -> np.ndarray:
+    """Whether each row of ``x`` (N, 3) equals the one before it ((N - 1,) bool)."""
+    return (x[1:, 0] == x[:-1, 0]) & (x[1:, 1] == x[:-1, 1]) & (x[1:, 2] == x[:-1, 2])
+
+
+def _first_of_each(f: np.ndarray) -> np.ndarray:
+    """Whether each face of ``f`` is the first with its set of corners (a mask, in order)."""
+    a, b, c = f[:, 0], f[:, 1], f[:, 2]
+    lo, hi = np.minimum(np.minimum(a, b), c), np.maximum(np.maximum(a, b), c)
+    mid = a + b + c - lo - hi
+    nv = int(hi.max(initial=0)) + 1
+    keep = np.ones(len(f), bool)
+    if nv < 2_000_000:  # one int64 key a face: no duplicates is one sort and a comparison
+        key = (lo * nv + mid) * nv + hi
+        if not np.any(np.diff(np.sort(key)) == 0):
+            return keep
+        order = np.argsort(key, kind="stable")
+        dup = key[order][1:] == key[order][:-1]
+    else:
+        order = np.lexsort((hi, mid, lo))
+        dup = _rows_equal(np.take(np.stack([lo, mid, hi], axis=1), order, axis=0))
+    keep[order[1:][dup]] = False  # a stable order: the first of a run comes first
+    return keep
 
 
 def _consistent(f: np.ndarray) -> np.ndarray:
@@ -127,8 +175,12 @@ def _consistent(f: np.ndarray) -> np.ndarray:
     if n == 0:
         return f
     u, w = f.ravel(), np.roll(f, -1, axis=1).ravel()  # edge u -> w of face i // 3
-    key = np.minimum(u, w).astype(np.int64) * (int(f.max()) + 1) + np.maximum(u, w)
-    order = np.argsort(key, kind="stable")
+    nv = int(f.max()) + 1
+    directed = np.sort(u.astype(np.int64) * nv + w)
+    if not np.any(directed[1:] == directed[:-1]):  # no edge twice the same way: all shared ones opposite
+        return f
+    key = np.minimum(u, w).astype(np.int64) * nv + np.maximum(u, w)
+    order = np.argsort(key)
     k = key[order]
     pair = np.flatnonzero(k[1:] == k[:-1])
     single = np.ones(len(pair), bool)  # exactly two faces share the edge
