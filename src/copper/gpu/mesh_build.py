@@ -89,14 +89,14 @@ def build_grid(vertices: np.ndarray, faces: np.ndarray, resolution: int, progres
     vertices, faces = mf.clean(vertices, faces)
     if not len(faces):
         raise SceneError("the mesh has no triangles of non-zero area")
+    report(0.0, "distance")  # the clean-up is a stage of its own in the benchmark's times
     centre, cell, dims, origin = mf.grid_frame(vertices, resolution)
     tri = (vertices - centre)[faces]
     run = _Run(device or default_device(), tri, origin, cell, dims)
     run.band(lambda f: report(0.5 * f, "distance"))
     run.distance_transform()
     report(0.5, "sign")
-    for a in range(3):
-        run.crossings(a, lambda f, a=a: report(0.5 + 0.1 * (a + f), "sign"))
+    run.crossings(lambda f: report(0.5 + 0.3 * f, "sign"))
     values, doubt = run.finish()
     report(0.8, "winding")
     if doubt.any():
@@ -214,17 +214,9 @@ class _Run:
 
     def band(self, report) -> None:
         """Exact distances within BAND cells of each triangle's box (the same boxes as the CPU's)."""
-        n = np.array(self.dims)
-        tri, origin, cell = self.tri, self.origin, self.cell
-        lo = np.clip(np.floor((tri.min(axis=1) - origin) / cell - mf.BAND), 0, n - 1).astype(np.int64)
-        hi = np.clip(np.ceil((tri.max(axis=1) - origin) / cell + mf.BAND), 0, n - 1).astype(np.int64)
-        span = hi - lo + 1
-        boxes = np.zeros((len(tri), 2, 4), np.int32)
-        boxes[:, 0, 0] = np.arange(len(tri))
-        boxes[:, 0, 1:] = lo
-        boxes[:, 1, :3] = span
+        boxes, counts = plan_band(self.tri, self.origin, self.cell, self.dims)
         self._clear("dist")
-        self._scatter("band", boxes, np.prod(span, axis=1), report)
+        self._scatter("band", boxes, counts, report)
 
     def distance_transform(self) -> None:
         """Squared distances (cells²) to the nearest core sample, into B: x (from the band), y, z."""
@@ -232,25 +224,12 @@ class _Run:
             self._dispatch("edt", self.samples // self.dims[a], {"edt_in": src, "edt_out": dst}, mode=int(a > 0),
                            **self._axis(a))
 
-    def crossings(self, a: int, report) -> None:
-        """The rows along axis ``a``: their crossings counted, then the prefix sums into the state."""
-        n = np.array(self.dims)
-        b, c = (a + 1) % 3, (a + 2) % 3
-        # planned from the very float32 corners the shader tests: a row through a corner is tested
-        pb, pc = self.grid_units[:, :, b].astype(np.float64), self.grid_units[:, :, c].astype(np.float64)
-        area = (pb[:, 1] - pb[:, 0]) * (pc[:, 2] - pc[:, 0]) - (pc[:, 1] - pc[:, 0]) * (pb[:, 2] - pb[:, 0])
-        lo_b = np.maximum(np.ceil(pb.min(axis=1)), 0).astype(np.int64)
-        hi_b = np.minimum(np.floor(pb.max(axis=1)), n[b] - 1).astype(np.int64)
-        lo_c = np.maximum(np.ceil(pc.min(axis=1)), 0).astype(np.int64)
-        hi_c = np.minimum(np.floor(pc.max(axis=1)), n[c] - 1).astype(np.int64)
-        span = np.stack([hi_b - lo_b + 1, hi_c - lo_c + 1], axis=1)
-        keep = np.flatnonzero((area != 0) & (span > 0).all(axis=1))
-        boxes = np.zeros((len(keep), 2, 4), np.int32)
-        boxes[:, 0, 0], boxes[:, 0, 1], boxes[:, 0, 2] = keep, lo_b[keep], lo_c[keep]
-        boxes[:, 1, :2] = span[keep]
-        self._clear("inc")
-        self._scatter("cross_rows", boxes, np.prod(span[keep], axis=1), report, axis=a)
-        self._dispatch("rows", self.samples // self.dims[a], mode=int(a > 0), **self._axis(a))
+    def crossings(self, report) -> None:
+        """The rows along x, y and z: their crossings counted, then the prefix sums into the state."""
+        for a, (boxes, counts) in enumerate(plan_rows(self.grid_units, self.dims)):
+            self._clear("inc")
+            self._scatter("cross_rows", boxes, counts, lambda f, a=a: report((a + f) / 3), axis=a)
+            self._dispatch("rows", self.samples // self.dims[a], mode=int(a > 0), **self._axis(a))
 
     def finish(self) -> tuple[np.ndarray, np.ndarray]:
         """(signed values (dims) float32, where the six estimates disagree (dims) bool)."""
@@ -280,6 +259,53 @@ class _Run:
             report(min(t0 + step, total) / total)
         w = np.frombuffer(self.dev.queue.read_buffer(self.buffers["sums"]), np.float32)
         return w.astype(np.float64) / (2 * math.pi)
+
+
+def _corners(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(least, greatest) corner of each triangle of ``x`` (F, 3, 3) per axis, (F, 3) each (by columns:
+    a reduction over an axis of 3 is 10x slower)."""
+    return (np.minimum(np.minimum(x[:, 0], x[:, 1]), x[:, 2]),
+            np.maximum(np.maximum(x[:, 0], x[:, 1]), x[:, 2]))
+
+
+def plan_band(tri: np.ndarray, origin: np.ndarray, cell: float, dims) -> tuple[np.ndarray, np.ndarray]:
+    """(entries (F, 2, 4) int32: (triangle, low corner), span; their pairs (F,)) of the band: each
+    triangle's box grown by BAND cells, as the CPU's band_distances."""
+    n = np.array(dims)
+    low, high = _corners(tri)
+    lo = np.clip(np.floor((low - origin) / cell - mf.BAND), 0, n - 1).astype(np.int64)
+    hi = np.clip(np.ceil((high - origin) / cell + mf.BAND), 0, n - 1).astype(np.int64)
+    span = hi - lo + 1
+    boxes = np.zeros((len(tri), 2, 4), np.int32)
+    boxes[:, 0, 0] = np.arange(len(tri))
+    boxes[:, 0, 1:] = lo
+    boxes[:, 1, :3] = span
+    return boxes, span[:, 0] * span[:, 1] * span[:, 2]
+
+
+def plan_rows(grid_units: np.ndarray, dims) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per axis a of x, y, z: (entries (E, 2, 4) int32: (triangle, first row's b and c), rows in b and c;
+    their pairs (E,)) of the triangles whose box in the (b, c) plane holds a row and whose projection has
+    non-zero area, planned from the very float32 corners ``grid_units`` (F, 3, 3) that the shader tests,
+    so that a row through a corner is tested."""
+    n = np.array(dims)
+    low, high = _corners(grid_units)
+    lo = np.maximum(np.ceil(low), 0).astype(np.int64)  # float32 rounds to whole numbers exactly
+    hi = np.minimum(np.floor(high), n - 1).astype(np.int64)
+    span = hi - lo + 1
+    g = grid_units
+    e1 = np.subtract(g[:, 1], g[:, 0], dtype=np.float64)  # exact: float32 differences in float64
+    e2 = np.subtract(g[:, 2], g[:, 0], dtype=np.float64)
+    out = []
+    for a in range(3):
+        b, c = (a + 1) % 3, (a + 2) % 3
+        area = e1[:, b] * e2[:, c] - e1[:, c] * e2[:, b]  # twice the projection's area in the (b, c) plane
+        keep = np.flatnonzero((area != 0) & (span[:, b] > 0) & (span[:, c] > 0))
+        boxes = np.zeros((len(keep), 2, 4), np.int32)
+        boxes[:, 0, 0], boxes[:, 0, 1], boxes[:, 0, 2] = keep, lo[keep, b], lo[keep, c]
+        boxes[:, 1, 0], boxes[:, 1, 1] = span[keep, b], span[keep, c]
+        out.append((boxes, boxes[:, 1, 0].astype(np.int64) * boxes[:, 1, 1]))
+    return out
 
 
 @functools.cache

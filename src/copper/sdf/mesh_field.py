@@ -240,6 +240,7 @@ def build_grid(vertices: np.ndarray, faces: np.ndarray, resolution: int, progres
     vertices, faces = clean(vertices, faces)
     if not len(faces):
         raise SceneError("the mesh has no triangles of non-zero area")
+    report(0.0, "distance")  # the clean-up is a stage of its own in the benchmark's times
     centre, cell, dims, origin = grid_frame(vertices, resolution)
     v = vertices - centre
     tri = v[faces]  # (F, 3, 3)
