@@ -124,7 +124,10 @@ class _Run:
             raise GridTooLarge(f"a {n[0]}x{n[1]}x{n[2]} grid of {len(tri)} triangles needs a {biggest >> 20} MiB "
                                f"buffer; the device binds {limit >> 20} MiB")
         S, usage = wgpu.BufferUsage.STORAGE, wgpu.BufferUsage
-        self.grid_units = grid_units = ((tri - self.origin) / cell).astype(np.float32)
+        units = tri - self.origin
+        units /= cell
+        self.low, self.high = _corners(units)  # each triangle's box in grid units, float64
+        self.grid_units = grid_units = units.astype(np.float32)
         self.buffers = {
             "build": dev.create_buffer(size=PARAMS.nbytes, usage=usage.UNIFORM | usage.COPY_DST),
             "tris": dev.create_buffer_with_data(
@@ -214,7 +217,7 @@ class _Run:
 
     def band(self, report) -> None:
         """Exact distances within BAND cells of each triangle's box (the same boxes as the CPU's)."""
-        boxes, counts = plan_band(self.tri, self.origin, self.cell, self.dims)
+        boxes, counts = plan_band(self.low, self.high, self.dims)
         self._clear("dist")
         self._scatter("band", boxes, counts, report)
 
@@ -226,7 +229,8 @@ class _Run:
 
     def crossings(self, report) -> None:
         """The rows along x, y and z: their crossings counted, then the prefix sums into the state."""
-        for a, (boxes, counts) in enumerate(plan_rows(self.grid_units, self.dims)):
+        rows = plan_rows(self.grid_units, self.low.astype(np.float32), self.high.astype(np.float32), self.dims)
+        for a, (boxes, counts) in enumerate(rows):
             self._clear("inc")
             self._scatter("cross_rows", boxes, counts, lambda f, a=a: report((a + f) / 3), axis=a)
             self._dispatch("rows", self.samples // self.dims[a], mode=int(a > 0), **self._axis(a))
@@ -268,28 +272,27 @@ def _corners(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             np.maximum(np.maximum(x[:, 0], x[:, 1]), x[:, 2]))
 
 
-def plan_band(tri: np.ndarray, origin: np.ndarray, cell: float, dims) -> tuple[np.ndarray, np.ndarray]:
+def plan_band(low: np.ndarray, high: np.ndarray, dims) -> tuple[np.ndarray, np.ndarray]:
     """(entries (F, 2, 4) int32: (triangle, low corner), span; their pairs (F,)) of the band: each
-    triangle's box grown by BAND cells, as the CPU's band_distances."""
+    triangle's box (``low``, ``high`` (F, 3): its corners in grid units, float64) grown by BAND cells, as
+    the CPU's band_distances (the same numbers: (min(x) - o) / h is min((x - o) / h) in floating point)."""
     n = np.array(dims)
-    low, high = _corners(tri)
-    lo = np.clip(np.floor((low - origin) / cell - mf.BAND), 0, n - 1).astype(np.int64)
-    hi = np.clip(np.ceil((high - origin) / cell + mf.BAND), 0, n - 1).astype(np.int64)
+    lo = np.clip(np.floor(low - mf.BAND), 0, n - 1).astype(np.int64)
+    hi = np.clip(np.ceil(high + mf.BAND), 0, n - 1).astype(np.int64)
     span = hi - lo + 1
-    boxes = np.zeros((len(tri), 2, 4), np.int32)
-    boxes[:, 0, 0] = np.arange(len(tri))
+    boxes = np.zeros((len(low), 2, 4), np.int32)
+    boxes[:, 0, 0] = np.arange(len(low))
     boxes[:, 0, 1:] = lo
     boxes[:, 1, :3] = span
     return boxes, span[:, 0] * span[:, 1] * span[:, 2]
 
 
-def plan_rows(grid_units: np.ndarray, dims) -> list[tuple[np.ndarray, np.ndarray]]:
+def plan_rows(grid_units: np.ndarray, low: np.ndarray, high: np.ndarray, dims) -> list[tuple[np.ndarray, np.ndarray]]:
     """Per axis a of x, y, z: (entries (E, 2, 4) int32: (triangle, first row's b and c), rows in b and c;
     their pairs (E,)) of the triangles whose box in the (b, c) plane holds a row and whose projection has
     non-zero area, planned from the very float32 corners ``grid_units`` (F, 3, 3) that the shader tests,
-    so that a row through a corner is tested."""
+    so that a row through a corner is tested; ``low``, ``high`` (F, 3) their least and greatest."""
     n = np.array(dims)
-    low, high = _corners(grid_units)
     lo = np.maximum(np.ceil(low), 0).astype(np.int64)  # float32 rounds to whole numbers exactly
     hi = np.minimum(np.floor(high), n - 1).astype(np.int64)
     span = hi - lo + 1
