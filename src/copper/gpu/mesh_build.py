@@ -91,8 +91,7 @@ def build_grid(vertices: np.ndarray, faces: np.ndarray, resolution: int, progres
         raise SceneError("the mesh has no triangles of non-zero area")
     report(0.0, "distance")  # the clean-up is a stage of its own in the benchmark's times
     centre, cell, dims, origin = mf.grid_frame(vertices, resolution)
-    tri = (vertices - centre)[faces]
-    run = _Run(device or default_device(), tri, origin, cell, dims)
+    run = _Run(device or default_device(), vertices - centre, faces, origin, cell, dims)
     run.band(lambda f: report(0.5 * f, "distance"))
     run.distance_transform()
     report(0.5, "sign")
@@ -102,6 +101,7 @@ def build_grid(vertices: np.ndarray, faces: np.ndarray, resolution: int, progres
     if doubt.any():
         distance = np.abs(values).astype(np.float64)
         inside = values < 0
+        tri = (vertices - centre)[faces]  # only here: the GPU holds the triangles for the winding numbers
         mf.settle(inside, doubt, distance, tri, origin, cell, lambda f: report(0.8 + 0.2 * f, "winding"),
                   winding=run.winding_numbers)
         values = np.where(inside, -distance, distance).astype(np.float32)
@@ -112,26 +112,29 @@ def build_grid(vertices: np.ndarray, faces: np.ndarray, resolution: int, progres
 class _Run:
     """The buffers and pipelines of one grid's computation."""
 
-    def __init__(self, dev, tri: np.ndarray, origin, cell: float, dims):
-        self.dev, self.tri, self.origin, self.cell = dev, tri, np.asarray(origin), cell
+    def __init__(self, dev, vertices: np.ndarray, faces: np.ndarray, origin, cell: float, dims):
+        """``vertices`` (V, 3) in the grid's frame, ``faces`` (F, 3)."""
+        self.dev, self.triangles, self.origin, self.cell = dev, len(faces), np.asarray(origin), cell
         self.dims = n = tuple(int(d) for d in dims)
         self.samples = int(np.prod(n))
         self.strides = (n[1] * n[2], n[2], 1)
         limit = dev.limits.get("max-storage-buffer-binding-size", 1 << 27)
-        biggest = max(8 * self.samples, 48 * len(tri),
+        biggest = max(8 * self.samples, 48 * self.triangles,
                       *(4 * (n[a] + 1) * n[(a + 1) % 3] * n[(a + 2) % 3] for a in range(3)))
         if biggest > limit:
-            raise GridTooLarge(f"a {n[0]}x{n[1]}x{n[2]} grid of {len(tri)} triangles needs a {biggest >> 20} MiB "
+            raise GridTooLarge(f"a {n[0]}x{n[1]}x{n[2]} grid of {self.triangles} triangles needs a {biggest >> 20} MiB "
                                f"buffer; the device binds {limit >> 20} MiB")
         S, usage = wgpu.BufferUsage.STORAGE, wgpu.BufferUsage
-        units = tri - self.origin
-        units /= cell
-        self.low, self.high = _corners(units)  # each triangle's box in grid units, float64
-        self.grid_units = grid_units = units.astype(np.float32)
+        units = (vertices - self.origin) / cell  # grid units, float64: the numbers (tri - origin) / cell gives
+        self.low, self.high = _corners(np.take(units, faces, axis=0))  # each triangle's box, for the band
+        padded = np.zeros((len(units), 4), np.float32)
+        padded[:, :3] = units
+        corners = np.take(padded, faces, axis=0)  # (F, 3, 4): the shader's vec4f corners
+        self.grid_units = corners[:, :, :3]
         self.buffers = {
             "build": dev.create_buffer(size=PARAMS.nbytes, usage=usage.UNIFORM | usage.COPY_DST),
             "tris": dev.create_buffer_with_data(
-                data=np.concatenate([grid_units, np.zeros((len(tri), 3, 1), np.float32)], axis=2), usage=S),
+                data=corners, usage=S),
             "dist": dev.create_buffer(size=4 * self.samples, usage=S | usage.COPY_DST | usage.COPY_SRC),
             "state": dev.create_buffer(size=8 * self.samples, usage=S | usage.COPY_SRC),
             "A": dev.create_buffer(size=4 * self.samples, usage=S | usage.COPY_SRC),
@@ -256,7 +259,7 @@ class _Run:
                                                       usage=usage.STORAGE | usage.COPY_SRC | usage.COPY_DST)
         self._clear("sums")
         step = max(1, WINDING_PAIRS // len(pts))
-        total = len(self.tri)
+        total = self.triangles
         for t0 in range(0, total, step):
             self._dispatch("winding", len(pts), {"edt_out": "sums"}, first=t0, entries=min(step, total - t0))
             self._sync()

@@ -106,8 +106,11 @@ def clean(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarr
     v, f = _compact(v, _first_equal(v)[faces])  # every corner named by the first vertex at its point
     a, b, c = f[:, 0], f[:, 1], f[:, 2]
     p = np.take(v, a, axis=0)
-    area = np.cross(np.take(v, b, axis=0) - p, np.take(v, c, axis=0) - p)
-    f = f[(a != b) & (b != c) & (c != a) & np.any(area != 0, axis=1)]
+    e, g = np.take(v, b, axis=0) - p, np.take(v, c, axis=0) - p
+    area = np.zeros(len(f), bool)  # any component of e x g non-zero (x * y - z * w == 0 just where x * y == z * w)
+    for i, j in ((1, 2), (2, 0), (0, 1)):
+        area |= e[:, i] * g[:, j] != e[:, j] * g[:, i]
+    f = f[(a != b) & (b != c) & (c != a) & area]
     f = _consistent(f[_first_of_each(f)])
     v, f = _compact(v, f)
     return v, f.astype(np.int64)
@@ -169,8 +172,6 @@ def _consistent(f: np.ndarray) -> np.ndarray:
     """Faces ``f`` with windings made consistent per connected piece (across edges of exactly two faces,
     which must run opposite ways): each face flipped by the parity of the disagreeing edges on its path
     to its piece's first face, over a breadth-first tree, the parities by pointer jumping."""
-    from scipy.sparse import coo_matrix, csgraph
-
     n = len(f)
     if n == 0:
         return f
@@ -179,6 +180,8 @@ def _consistent(f: np.ndarray) -> np.ndarray:
     directed = np.sort(u.astype(np.int64) * nv + w)
     if not np.any(directed[1:] == directed[:-1]):  # no edge twice the same way: all shared ones opposite
         return f
+    from scipy.sparse import coo_matrix, csgraph
+
     key = np.minimum(u, w).astype(np.int64) * nv + np.maximum(u, w)
     order = np.argsort(key)
     k = key[order]
