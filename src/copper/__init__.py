@@ -61,6 +61,7 @@ from .scene import (
     load,
     save,
 )
+from .scene import mesh_grid as _mesh_grid
 from .scene.modifiers import Bend, Elongate, Mirror, Modifier, Polar, Repeat, Round, Shell, Twist
 
 if TYPE_CHECKING:
@@ -200,10 +201,31 @@ def mesh_shape(path, resolution: int = 64, *, embed: bool = False, progress=None
     from .sdf import mesh_field
 
     path = Path(path).resolve()
-    digest, _, centre = mesh_field.import_mesh(path, resolution, progress, cancel)
+    digest, _, centre = mesh_field.import_mesh(path, resolution, progress, cancel, _mesh_builder())
     kw.setdefault("position", tuple(float(c) for c in centre))
     kw.setdefault("name", path.stem)
     return MeshShape(str(path), digest, resolution, embed=embed, **kw)
+
+
+def _mesh_builder():
+    """The function computing mesh grids: the GPU layer's choice (``copper.gpu.mesh_build.choose``: by the
+    adapter and COPPER_MESH_GRID), the numpy one where wgpu is missing."""
+    try:
+        from .gpu import mesh_build
+    except ImportError:
+        from .sdf.mesh_field import build_grid
+
+        return build_grid
+    return mesh_build.choose()
+
+
+def _node_grid(node):
+    from .sdf import mesh_field
+
+    return mesh_field.node_grid(node, _mesh_builder())
+
+
+_mesh_grid.BUILD = _node_grid  # a node loaded without its grid computes it through this
 
 
 # -- 2D profiles and their solids ------------------------------------------------------------------------

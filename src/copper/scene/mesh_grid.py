@@ -56,8 +56,9 @@ def recall(digest: str, resolution: int) -> MeshGrid | None:
     return GRIDS.get((digest, resolution))
 
 
-# Computes a node's grid from its file: set by copper.sdf.mesh_field (a layer above), so that a node made
-# from a scene file without an embedded grid gets one where it is first needed.
+# Computes a node's grid from its file: set by the copper package (which knows the layers above: the numpy
+# builder and the GPU's), so that a node made from a scene file without an embedded grid gets one where it
+# is first needed.
 BUILD = None
 
 
@@ -66,6 +67,6 @@ def grid_of(node) -> MeshGrid:
     grid = recall(node.digest, node.resolution)
     if grid is None:
         if BUILD is None:
-            raise RuntimeError("no mesh grid builder: import copper.sdf")
+            raise RuntimeError("no mesh grid builder: import copper")
         grid = BUILD(node)
     return grid

@@ -475,40 +475,28 @@ def sample(grid: MeshGrid, q: np.ndarray) -> np.ndarray:
 
 
 def import_mesh(path, resolution: int, progress: Progress | None = None, cancel=None,
-                builder=None) -> tuple[str, MeshGrid, np.ndarray]:
+                builder=build_grid) -> tuple[str, MeshGrid, np.ndarray]:
     """(content hash, grid, box centre in the file's frame) of the mesh file at ``path``, kept for nodes
-    of that hash and resolution. ``builder``: the function computing the grid (build_grid, the CPU's,
-    or the GPU's, as default_builder chooses)."""
+    of that hash and resolution. ``builder``: the function computing the grid (build_grid, the CPU's, or
+    the GPU's: the caller that knows both layers chooses, ``copper.mesh_shape``)."""
     if isinstance(resolution, bool) or not isinstance(resolution, int) or not (
             mesh_grid.MIN_RESOLUTION <= resolution <= mesh_grid.MAX_RESOLUTION):
         raise ValueError(f"mesh resolution must be an integer in {mesh_grid.MIN_RESOLUTION} .. "
                          f"{mesh_grid.MAX_RESOLUTION}, got {resolution!r}")
     vertices, faces, digest = read_mesh(path)
-    grid, centre = (builder or default_builder())(vertices, faces, resolution, progress, cancel)
+    grid, centre = builder(vertices, faces, resolution, progress, cancel)
     return digest, mesh_grid.remember(digest, resolution, grid), centre
 
 
-def default_builder():
-    """The grid builder to use: copper.gpu.mesh_build's choice between the GPU's and build_grid (imported
-    here, where it is needed: this layer is the numpy one), build_grid without wgpu."""
-    try:
-        from ..gpu import mesh_build
-    except ImportError:
-        return build_grid
-    return mesh_build.choose()
-
-
-def node_grid(node) -> MeshGrid:
-    """Compute ``node``'s grid from its file (checked against its hash) and keep it (mesh_grid.BUILD)."""
+def node_grid(node, builder=build_grid) -> MeshGrid:
+    """Compute ``node``'s grid from its file (checked against its hash) with ``builder`` and keep it."""
     vertices, faces, digest = read_mesh(node.path)
     if node.digest and digest != node.digest:
         raise SceneError(f"{node.path}: the mesh file changed since node '{node.name}' was made from it "
                          f"(hash {digest[:19]}..., expected {node.digest[:19]}...); import it again")
-    grid, _ = default_builder()(vertices, faces, node.resolution)
+    grid, _ = builder(vertices, faces, node.resolution)
     return mesh_grid.remember(node.digest or digest, node.resolution, grid)
 
-
-mesh_grid.BUILD = node_grid
 
 SPEC = register(PrimitiveSpec(
     "mesh", 15, lambda p, half, slot: NotImplemented, wgsl="sd_mesh",
