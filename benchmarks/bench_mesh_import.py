@@ -5,8 +5,12 @@
 
 Prints one line per measurement. The grid is computed by each of ``--paths``: ``cpu``
 (copper.sdf.mesh_field.build_grid) and ``gpu`` (copper.gpu.mesh_build.build_grid, after a warm-up build of
-a small mesh so that the shader compile is not counted), each with its stages' times and the largest
-difference between the two grids. The render rows time copper's renderer on the device it finds.
+a small mesh so that the shader compile is not counted), each with its stages' times (cleaning: the
+clean-up alone) and the largest difference between the two grids. The render rows time the frame the
+modeler draws as ``copper bench`` does (copper.bench: the renderer's pass alone, with GPU timestamps where
+the device has them, else the wall time of a submit and a sync; each row says which, and which pipeline
+drew): the mesh node alone (its grid the first path's), the same torus as a primitive, and with
+``--around`` the mesh node among that many spheres.
 """
 
 from __future__ import annotations
@@ -20,6 +24,11 @@ import numpy as np
 import trimesh
 
 import copper
+from copper.bench.modes import CopperMode
+from copper.bench.timing import FrameTimes, time_frames
+from copper.gpu.device import describe as device_name
+from copper.gpu.device import device
+from copper.scene import MeshShape, mesh_grid
 from copper.sdf import mesh_field
 
 
@@ -29,23 +38,32 @@ def torus(triangles: int) -> trimesh.Trimesh:
     return trimesh.creation.torus(1.0, 0.35, major_sections=5 * minor, minor_sections=minor)
 
 
-def frame_ms(scene, size, frames: int) -> float:
-    from copper.gpu.renderer import Renderer
+def frame_times(scene, size, frames: int, interpreter: bool = False) -> tuple[FrameTimes, str]:
+    """(the frame times of ``scene`` as copper bench takes them, the pipeline that drew); ``interpreter``:
+    without the specialised pipelines (what a mesh node gets: the generator does not know its kind)."""
+    mode = CopperMode("copper", device(), accelerate=True)
+    if interpreter:
+        mode.renderer.specialiser = None
+    mode.prepare(scene, size)  # upload, a first frame, the specialised pipeline where one is faster
+    drawn = mode.renderer.active_pipeline()
+    pipeline = (mode.renderer.specialiser.variant(drawn) if mode.renderer.specialiser else None) or "interp"
+    return time_frames(mode.renderer.device, mode.encode, frames), pipeline
 
-    r = Renderer()
-    r.render(scene, size)  # compile and upload
-    t = time.perf_counter()
-    for _ in range(frames):
-        r.render(scene, size)
-    return (time.perf_counter() - t) / frames * 1000
+
+def render_row(what: str, scene, size, frames: int, interpreter: bool = False) -> float:
+    """Print the row of ``scene`` and return its median frame time (ms)."""
+    t, pipeline = frame_times(scene, size, frames, interpreter)
+    print(f"render {size[0]}x{size[1]}: {what}: median {t.median:.2f} ms, p95 {t.p95:.2f} ms "
+          f"({1000 / t.median:.0f} FPS; {t.method} timing, wall median {t.wall_median:.2f} ms; drawn by {pipeline})")
+    return t.median
 
 
 def build(path: str, m: trimesh.Trimesh, resolution: int):
     """The grid of ``m`` by the ``path`` builder (cpu or gpu), its time and its stages' printed."""
-    from copper.gpu import device, mesh_build
+    from copper.gpu import mesh_build
 
     builder = {"cpu": mesh_field.build_grid, "gpu": mesh_build.build_grid}[path]
-    where = f"the CPU ({os.cpu_count()} cores)" if path == "cpu" else device.describe()
+    where = f"the CPU ({os.cpu_count()} cores)" if path == "cpu" else device_name()
     if path == "gpu":
         small = trimesh.creation.icosphere(1)
         builder(small.vertices, small.faces, 16)  # compile the shaders
@@ -59,12 +77,12 @@ def build(path: str, m: trimesh.Trimesh, resolution: int):
         last[:] = [now, stage]
 
     t = time.perf_counter()
-    grid, _ = builder(np.asarray(m.vertices), np.asarray(m.faces), resolution, progress)
+    grid, centre = builder(np.asarray(m.vertices), np.asarray(m.faces), resolution, progress)
     total = time.perf_counter() - t
     detail = ", ".join(f"{k} {v:.2f}" for k, v in stages.items())
     print(f"grid: {len(m.faces)} triangles at {resolution} ({'x'.join(map(str, grid.dims))} samples): "
           f"{total:.2f} s by the {path} path on {where} ({detail})")
-    return grid
+    return grid, centre
 
 
 def main() -> None:
@@ -73,34 +91,38 @@ def main() -> None:
     ap.add_argument("--resolution", type=int, default=128)
     ap.add_argument("--paths", default="cpu,gpu", help="grid builders to time: cpu, gpu or both")
     ap.add_argument("--render", default="320x180", help="WxH of the render rows; 0 skips them")
-    ap.add_argument("--frames", type=int, default=5)
+    ap.add_argument("--frames", type=int, default=20)
     ap.add_argument("--around", type=int, default=0, help="primitives around the mesh node in a last render row")
     args = ap.parse_args()
     m = torus(args.triangles)
-    grids = {}
-    for name in args.paths.split(","):
-        grids[name] = build(name, m, args.resolution)
+    grids = {name: build(name, m, args.resolution) for name in args.paths.split(",")}
     if len(grids) == 2:
-        a, b = grids.values()
+        (a, _), (b, _) = grids.values()
         print(f"grid: largest difference cpu - gpu {np.abs(a.values - b.values).max() / a.cell:.2e} cells")
-    with tempfile.TemporaryDirectory() as tmp:
-        path = os.path.join(tmp, "torus.stl")
-        m.export(path)
-        node = copper.mesh_shape(path, args.resolution)
     if args.render == "0":
         return
-    size = tuple(int(v) for v in args.render.split("x"))
-    cam = copper.Camera(distance=4.5, pitch=25)
-    mesh_ms = frame_ms(copper.Scene(copper.group(node), camera=cam), size, args.frames)
-    prim_ms = frame_ms(copper.Scene(copper.group(copper.torus(1.0, 0.35)), camera=cam), size, args.frames)
-    print(f"render {size[0]}x{size[1]}: mesh node {mesh_ms:.2f} ms, the same torus as a primitive {prim_ms:.2f} ms "
-          f"({mesh_ms / prim_ms:.2f}x)")
-    if args.around:
-        rng = np.random.default_rng(1)
-        shapes = [node] + [copper.sphere(0.08).translated(*rng.uniform(-3, 3, 3)) for _ in range(args.around)]
-        ms = frame_ms(copper.Scene(copper.group(*shapes), camera=copper.Camera(distance=8, pitch=25)), size,
-                      args.frames)
-        print(f"render {size[0]}x{size[1]}: mesh node and {args.around} spheres {ms:.2f} ms ({1000 / ms:.0f} FPS)")
+    with tempfile.TemporaryDirectory() as tmp:  # a node of the first path's grid, as mesh_shape makes it
+        path = os.path.join(tmp, "torus.stl")
+        m.export(path)
+        with open(path, "rb") as f:
+            digest = mesh_field.file_digest(f.read())
+        grid, centre = next(iter(grids.values()))
+        mesh_grid.remember(digest, args.resolution, grid)
+        node = MeshShape(path, digest, args.resolution, position=tuple(float(c) for c in centre))
+        size = tuple(int(v) for v in args.render.split("x"))
+        print(f"render rows on {device_name()}")
+        cam = copper.Camera(distance=4.5, pitch=25)
+        mesh_ms = render_row("the mesh node", copper.Scene(copper.group(node), camera=cam), size, args.frames)
+        prim = copper.Scene(copper.group(copper.torus(1.0, 0.35)), camera=cam)
+        prim_ms = render_row("the same torus as a primitive", prim, size, args.frames)
+        interp_ms = render_row("the primitive by the interpreter", prim, size, args.frames, interpreter=True)
+        print(f"render {size[0]}x{size[1]}: the mesh node costs {mesh_ms / prim_ms:.2f}x the primitive as drawn, "
+              f"{mesh_ms / interp_ms:.2f}x the primitive by the same pipeline")
+        if args.around:
+            rng = np.random.default_rng(1)
+            shapes = [node] + [copper.sphere(0.08).translated(*rng.uniform(-3, 3, 3)) for _ in range(args.around)]
+            crowd = copper.Scene(copper.group(*shapes), camera=copper.Camera(distance=8, pitch=25))
+            render_row(f"the mesh node and {args.around} spheres", crowd, size, args.frames)
 
 
 if __name__ == "__main__":
