@@ -19,6 +19,8 @@ import argparse
 import os
 import tempfile
 import time
+from contextlib import nullcontext
+from unittest import mock
 
 import numpy as np
 import trimesh
@@ -59,12 +61,14 @@ def render_row(what: str, scene, size, frames: int, interpreter: bool = False) -
 
 
 def build(path: str, m: trimesh.Trimesh, resolution: int):
-    """The grid of ``m`` by the ``path`` builder (cpu or gpu), its time and its stages' printed."""
+    """The grid of ``m`` by the ``path`` builder (cpu, gpu, or gpu-host: the gpu path with every dispatch
+    skipped, so its CPU, upload and readback share; its grid is not valid), its time and its stages'
+    printed; (grid, box centre), None for gpu-host."""
     from copper.gpu import mesh_build
 
-    builder = {"cpu": mesh_field.build_grid, "gpu": mesh_build.build_grid}[path]
+    builder = {"cpu": mesh_field.build_grid, "gpu": mesh_build.build_grid, "gpu-host": mesh_build.build_grid}[path]
     where = f"the CPU ({os.cpu_count()} cores)" if path == "cpu" else device_name()
-    if path == "gpu":
+    if path != "cpu":
         small = trimesh.creation.icosphere(1)
         builder(small.vertices, small.faces, 16)  # compile the shaders
     stages: dict[str, float] = {}
@@ -76,30 +80,33 @@ def build(path: str, m: trimesh.Trimesh, resolution: int):
             stages[last[1]] = stages.get(last[1], 0.0) + now - last[0]
         last[:] = [now, stage]
 
-    t = time.perf_counter()
-    grid, centre = builder(np.asarray(m.vertices), np.asarray(m.faces), resolution, progress)
-    total = time.perf_counter() - t
+    t, cpu = time.perf_counter(), time.process_time()
+    with mock.patch.object(mesh_build._Run, "_dispatch", lambda *a, **k: None) if path == "gpu-host" else nullcontext():
+        grid, centre = builder(np.asarray(m.vertices), np.asarray(m.faces), resolution, progress)
+    total, cpu = time.perf_counter() - t, time.process_time() - cpu
     detail = ", ".join(f"{k} {v:.2f}" for k, v in stages.items())
     print(f"grid: {len(m.faces)} triangles at {resolution} ({'x'.join(map(str, grid.dims))} samples): "
-          f"{total:.2f} s by the {path} path on {where} ({detail})")
-    return grid, centre
+          f"{total:.2f} s by the {path} path on {where} ({detail}; process CPU time {cpu:.2f} s)")
+    return None if path == "gpu-host" else (grid, centre)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--triangles", type=int, default=100_000)
     ap.add_argument("--resolution", type=int, default=128)
-    ap.add_argument("--paths", default="cpu,gpu", help="grid builders to time: cpu, gpu or both")
+    ap.add_argument("--paths", default="cpu,gpu", help="grid builders to time: cpu, gpu, gpu-host (the gpu path "
+                    "without its dispatches: its CPU share), comma-separated")
     ap.add_argument("--render", default="320x180", help="WxH of the render rows; 0 skips them")
     ap.add_argument("--frames", type=int, default=20)
     ap.add_argument("--around", type=int, default=0, help="primitives around the mesh node in a last render row")
     args = ap.parse_args()
     m = torus(args.triangles)
     grids = {name: build(name, m, args.resolution) for name in args.paths.split(",")}
+    grids = {name: g for name, g in grids.items() if g is not None}
     if len(grids) == 2:
         (a, _), (b, _) = grids.values()
         print(f"grid: largest difference cpu - gpu {np.abs(a.values - b.values).max() / a.cell:.2e} cells")
-    if args.render == "0":
+    if args.render == "0" or not grids:
         return
     with tempfile.TemporaryDirectory() as tmp:  # a node of the first path's grid, as mesh_shape makes it
         path = os.path.join(tmp, "torus.stl")

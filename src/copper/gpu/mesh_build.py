@@ -126,7 +126,14 @@ class _Run:
                                f"buffer; the device binds {limit >> 20} MiB")
         S, usage = wgpu.BufferUsage.STORAGE, wgpu.BufferUsage
         units = (vertices - self.origin) / cell  # grid units, float64: the numbers (tri - origin) / cell gives
-        self.low, self.high = _corners(np.take(units, faces, axis=0))  # each triangle's box, for the band
+        # each triangle's box, for the band, a corner at a time (by columns: a reduction over an axis of 3,
+        # or indexing by rows, is several times slower)
+        self.low = np.take(units, faces[:, 0], axis=0)
+        self.high = self.low.copy()
+        for k in (1, 2):
+            corner = np.take(units, faces[:, k], axis=0)
+            np.minimum(self.low, corner, out=self.low)
+            np.maximum(self.high, corner, out=self.high)
         padded = np.zeros((len(units), 4), np.float32)
         padded[:, :3] = units
         corners = np.take(padded, faces, axis=0)  # (F, 3, 4): the shader's vec4f corners
@@ -268,26 +275,22 @@ class _Run:
         return w.astype(np.float64) / (2 * math.pi)
 
 
-def _corners(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(least, greatest) corner of each triangle of ``x`` (F, 3, 3) per axis, (F, 3) each (by columns:
-    a reduction over an axis of 3 is 10x slower)."""
-    return (np.minimum(np.minimum(x[:, 0], x[:, 1]), x[:, 2]),
-            np.maximum(np.maximum(x[:, 0], x[:, 1]), x[:, 2]))
-
-
 def plan_band(low: np.ndarray, high: np.ndarray, dims) -> tuple[np.ndarray, np.ndarray]:
     """(entries (F, 2, 4) int32: (triangle, low corner), span; their pairs (F,)) of the band: each
     triangle's box (``low``, ``high`` (F, 3): its corners in grid units, float64) grown by BAND cells, as
     the CPU's band_distances (the same numbers: (min(x) - o) / h is min((x - o) / h) in floating point)."""
-    n = np.array(dims)
-    lo = np.clip(np.floor(low - mf.BAND), 0, n - 1).astype(np.int64)
-    hi = np.clip(np.ceil(high + mf.BAND), 0, n - 1).astype(np.int64)
-    span = hi - lo + 1
+    n = np.array(dims) - 1
+    lo, hi = low - mf.BAND, high + mf.BAND
+    np.clip(np.floor(lo, out=lo), 0, n, out=lo)
+    np.clip(np.ceil(hi, out=hi), 0, n, out=hi)
     boxes = np.zeros((len(low), 2, 4), np.int32)
     boxes[:, 0, 0] = np.arange(len(low))
     boxes[:, 0, 1:] = lo
-    boxes[:, 1, :3] = span
-    return boxes, span[:, 0] * span[:, 1] * span[:, 2]
+    span = boxes[:, 1, :3]
+    span[:] = hi
+    span -= boxes[:, 0, 1:]
+    span += 1
+    return boxes, span[:, 0].astype(np.int64) * span[:, 1] * span[:, 2]
 
 
 def plan_rows(grid_units: np.ndarray, low: np.ndarray, high: np.ndarray, dims) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -296,8 +299,8 @@ def plan_rows(grid_units: np.ndarray, low: np.ndarray, high: np.ndarray, dims) -
     non-zero area, planned from the very float32 corners ``grid_units`` (F, 3, 3) that the shader tests,
     so that a row through a corner is tested; ``low``, ``high`` (F, 3) their least and greatest."""
     n = np.array(dims)
-    lo = np.maximum(np.ceil(low), 0).astype(np.int64)  # float32 rounds to whole numbers exactly
-    hi = np.minimum(np.floor(high), n - 1).astype(np.int64)
+    lo = np.maximum(np.ceil(low), 0).astype(np.int32)  # float32 rounds to whole numbers exactly
+    hi = np.minimum(np.floor(high), n - 1).astype(np.int32)
     span = hi - lo + 1
     g = grid_units
     e1 = np.subtract(g[:, 1], g[:, 0], dtype=np.float64)  # exact: float32 differences in float64
