@@ -128,12 +128,11 @@ class _Run:
         units = (vertices - self.origin) / cell  # grid units, float64: the numbers (tri - origin) / cell gives
         # each triangle's box, for the band, a corner at a time (by columns: a reduction over an axis of 3,
         # or indexing by rows, is several times slower)
-        self.low = np.take(units, faces[:, 0], axis=0)
-        self.high = self.low.copy()
-        for k in (1, 2):
-            corner = np.take(units, faces[:, k], axis=0)
-            np.minimum(self.low, corner, out=self.low)
-            np.maximum(self.high, corner, out=self.high)
+        first, corner = np.take(units, faces[:, 0], axis=0), np.take(units, faces[:, 1], axis=0)
+        self.low, self.high = np.minimum(first, corner), np.maximum(first, corner, out=first)
+        corner = np.take(units, faces[:, 2], axis=0)
+        np.minimum(self.low, corner, out=self.low)
+        np.maximum(self.high, corner, out=self.high)
         padded = np.zeros((len(units), 4), np.float32)
         padded[:, :3] = units
         corners = np.take(padded, faces, axis=0)  # (F, 3, 4): the shader's vec4f corners
@@ -299,20 +298,20 @@ def plan_rows(grid_units: np.ndarray, low: np.ndarray, high: np.ndarray, dims) -
     non-zero area, planned from the very float32 corners ``grid_units`` (F, 3, 3) that the shader tests,
     so that a row through a corner is tested; ``low``, ``high`` (F, 3) their least and greatest."""
     n = np.array(dims)
-    lo = np.maximum(np.ceil(low), 0).astype(np.int32)  # float32 rounds to whole numbers exactly
-    hi = np.minimum(np.floor(high), n - 1).astype(np.int32)
-    span = hi - lo + 1
+    # by contiguous columns: indexing an (F, 3) array's column by a list gathers strided, several times slower
+    lo = [np.maximum(np.ceil(low[:, k]), 0).astype(np.int32) for k in range(3)]  # float32: whole numbers exact
+    span = [np.minimum(np.floor(high[:, k]), n[k] - 1).astype(np.int32) - lo[k] + 1 for k in range(3)]
     g = grid_units
-    e1 = np.subtract(g[:, 1], g[:, 0], dtype=np.float64)  # exact: float32 differences in float64
-    e2 = np.subtract(g[:, 2], g[:, 0], dtype=np.float64)
+    e1 = [np.subtract(g[:, 1, k], g[:, 0, k], dtype=np.float64) for k in range(3)]  # exact in float64
+    e2 = [np.subtract(g[:, 2, k], g[:, 0, k], dtype=np.float64) for k in range(3)]
     out = []
     for a in range(3):
         b, c = (a + 1) % 3, (a + 2) % 3
-        area = e1[:, b] * e2[:, c] - e1[:, c] * e2[:, b]  # twice the projection's area in the (b, c) plane
-        keep = np.flatnonzero((area != 0) & (span[:, b] > 0) & (span[:, c] > 0))
+        area = e1[b] * e2[c] != e1[c] * e2[b]  # twice the projection's area in the (b, c) plane, non-zero
+        keep = np.flatnonzero(area & (span[b] > 0) & (span[c] > 0))
         boxes = np.zeros((len(keep), 2, 4), np.int32)
-        boxes[:, 0, 0], boxes[:, 0, 1], boxes[:, 0, 2] = keep, lo[keep, b], lo[keep, c]
-        boxes[:, 1, 0], boxes[:, 1, 1] = span[keep, b], span[keep, c]
+        boxes[:, 0, 0], boxes[:, 0, 1], boxes[:, 0, 2] = keep, lo[b][keep], lo[c][keep]
+        boxes[:, 1, 0], boxes[:, 1, 1] = span[b][keep], span[c][keep]
         out.append((boxes, boxes[:, 1, 0].astype(np.int64) * boxes[:, 1, 1]))
     return out
 

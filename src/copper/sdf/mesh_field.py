@@ -157,7 +157,8 @@ def _first_of_each(f: np.ndarray) -> np.ndarray:
     keep = np.ones(len(f), bool)
     if nv < 2_000_000:  # one int64 key a face: no duplicates is one sort and a comparison
         key = (lo * nv + mid) * nv + hi
-        if not np.any(np.diff(np.sort(key)) == 0):
+        ordered = np.sort(key)
+        if not np.any(ordered[1:] == ordered[:-1]):
             return keep
         order = np.argsort(key, kind="stable")
         dup = key[order][1:] == key[order][:-1]
