@@ -139,8 +139,7 @@ class _Run:
         self.grid_units = corners[:, :, :3]
         self.buffers = {
             "build": dev.create_buffer(size=PARAMS.nbytes, usage=usage.UNIFORM | usage.COPY_DST),
-            "tris": dev.create_buffer_with_data(
-                data=corners, usage=S),
+            "tris": dev.create_buffer_with_data(data=corners, usage=S),
             "dist": dev.create_buffer(size=4 * self.samples, usage=S | usage.COPY_DST | usage.COPY_SRC),
             "state": dev.create_buffer(size=8 * self.samples, usage=S | usage.COPY_SRC),
             "A": dev.create_buffer(size=4 * self.samples, usage=S | usage.COPY_SRC),
