@@ -40,21 +40,22 @@ def torus(triangles: int) -> trimesh.Trimesh:
     return trimesh.creation.torus(1.0, 0.35, major_sections=5 * minor, minor_sections=minor)
 
 
-def frame_times(scene, size, frames: int, interpreter: bool = False) -> tuple[FrameTimes, str]:
-    """(the frame times of ``scene`` as copper bench takes them, the pipeline that drew); ``interpreter``:
-    without the specialised pipelines (what a mesh node gets: the generator does not know its kind)."""
+def frame_times(scene, size, frames: int, kinds: bool = False) -> tuple[FrameTimes, str]:
+    """(the frame times of ``scene`` as copper bench takes them, the pipeline that drew); ``kinds``: by the
+    kinds pipeline even where the unrolled one would win the race (what a mesh node gets: the unrolled
+    shader does not bind its grid)."""
     mode = CopperMode("copper", device(), accelerate=True)
-    if interpreter:
-        mode.renderer.specialiser = None
+    if kinds:
+        mode.renderer.specialiser.race = lambda special, base: False
     mode.prepare(scene, size)  # upload, a first frame, the specialised pipeline where one is faster
     drawn = mode.renderer.active_pipeline()
     pipeline = (mode.renderer.specialiser.variant(drawn) if mode.renderer.specialiser else None) or "interp"
     return time_frames(mode.renderer.device, mode.encode, frames), pipeline
 
 
-def render_row(what: str, scene, size, frames: int, interpreter: bool = False) -> float:
+def render_row(what: str, scene, size, frames: int, kinds: bool = False) -> float:
     """Print the row of ``scene`` and return its median frame time (ms)."""
-    t, pipeline = frame_times(scene, size, frames, interpreter)
+    t, pipeline = frame_times(scene, size, frames, kinds)
     print(f"render {size[0]}x{size[1]}: {what}: median {t.median:.2f} ms, p95 {t.p95:.2f} ms "
           f"({1000 / t.median:.0f} FPS; {t.method} timing, wall median {t.wall_median:.2f} ms; drawn by {pipeline})")
     return t.median
@@ -122,14 +123,15 @@ def main() -> None:
         mesh_ms = render_row("the mesh node", copper.Scene(copper.group(node), camera=cam), size, args.frames)
         prim = copper.Scene(copper.group(copper.torus(1.0, 0.35)), camera=cam)
         prim_ms = render_row("the same torus as a primitive", prim, size, args.frames)
-        interp_ms = render_row("the primitive by the interpreter", prim, size, args.frames, interpreter=True)
+        kinds_ms = render_row("the primitive by the kinds pipeline", prim, size, args.frames, kinds=True)
         print(f"render {size[0]}x{size[1]}: the mesh node costs {mesh_ms / prim_ms:.2f}x the primitive as drawn, "
-              f"{mesh_ms / interp_ms:.2f}x the primitive by the same pipeline")
+              f"{mesh_ms / kinds_ms:.2f}x the primitive by the same pipeline")
         if args.around:
             rng = np.random.default_rng(1)
-            shapes = [node] + [copper.sphere(0.08).translated(*rng.uniform(-3, 3, 3)) for _ in range(args.around)]
-            crowd = copper.Scene(copper.group(*shapes), camera=copper.Camera(distance=8, pitch=25))
-            render_row(f"the mesh node and {args.around} spheres", crowd, size, args.frames)
+            spheres = [copper.sphere(0.08).translated(*rng.uniform(-3, 3, 3)) for _ in range(args.around)]
+            for what, first in (("the mesh node", node), ("the torus primitive", copper.torus(1.0, 0.35))):
+                crowd = copper.Scene(copper.group(first, *spheres), camera=copper.Camera(distance=8, pitch=25))
+                render_row(f"{what} and {args.around} spheres", crowd, size, args.frames)
 
 
 if __name__ == "__main__":

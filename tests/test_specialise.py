@@ -264,7 +264,30 @@ def test_the_kinds_key_is_the_set_of_kinds():
     program.data.view(np.int32)[1, CODE + 3] |= 128  # a flag the generated code does not know
     assert specialise.kinds_key(program) is None and specialise.structure(program) is None
     program = encode(Scene(Group(children=[a.copy(), b.copy()])), flat=True)
-    program.data.view(np.int32)[1, CODE] = SPECS["mesh"].code  # its field is a buffer of its own
-    assert specialise.kinds_key(program) is None
+    program.data.view(np.int32)[1, CODE] = SPECS["mesh"].code  # its field is a buffer of its own: known
+    assert specialise.kinds_key(program) not in (None, both)
+    assert specialise.data_bindings(program) == {specialise.SCENE_BINDINGS.numbers["mesh_atlas"]}
     program.data.view(np.int32)[1, CODE] = _unknown_code()  # a code outside the primitives' table
     assert specialise.kinds_key(program) is None
+
+
+def test_the_kinds_pipeline_draws_mesh_nodes_and_profile_solids(renderers, kinds_renderer, tmp_path):
+    """Kinds whose field reads a buffer of its own (a mesh's grid, a profile) are drawn by the kinds pipeline
+    with those buffers bound, and its image is the interpreter's; the unrolled shader is never built."""
+    import trimesh
+
+    plain, _ = renderers
+    path = tmp_path / "ring.stl"
+    trimesh.creation.torus(0.8, 0.25, major_sections=32, minor_sections=12).export(path)
+    ring = copper.mesh_shape(path, 24)
+    bar = copper.extrude(copper.polygon([(-0.3, -0.2), (0.4, -0.2), (0.1, 0.4)]), 0.3).translated(0, 0.9, 0)
+    scene = Scene(Group(children=[ring, bar, copper.sphere(0.3, position=(1.2, 0, 0))]), floor=True,
+                  camera=Camera(yaw=30, pitch=35, distance=5))
+    program = encode(scene, flat=True)
+    numbers = specialise.SCENE_BINDINGS.numbers
+    assert specialise.data_bindings(program) == {numbers["mesh_atlas"], numbers["profiles"]}
+    assert specialise.structure(program) is None  # not unrolled
+    frame = _specialised(kinds_renderer, scene, variant=specialise.KINDS)
+    reference = plain.render(scene, SIZE)
+    assert {n.id for n in scene.root.children} <= set(np.unique(reference.ids).tolist())
+    _same_image(frame, reference)

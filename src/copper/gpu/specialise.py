@@ -83,10 +83,22 @@ def _columns(program: Program) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
     return code, ints[:, CODE + 1], program.data[:, COLOR_K + 3] > 0.0, translated
 
 
-def _kinds() -> dict:
+# The buffers a kind's WGSL reads besides the instructions: a mesh node's grid, a profile solid's profile.
+# The kinds pipeline binds them where its scene has such a kind; the unrolled shader binds neither.
+DATA_BINDINGS = {"mesh": "mesh_atlas", "extrude": "profiles", "revolve": "profiles"}
+
+
+def _kinds(data: bool = False) -> dict:
     """The primitive kinds the generator knows, by code: those whose field is a function of their sizes
-    alone (a mesh node's grid lives in a buffer of its own, which the unrolled shader does not bind)."""
-    return {s.code: s for s in SPECS.values() if s.node_distance is None}
+    alone, and with ``data`` also those whose field reads a buffer of its own (DATA_BINDINGS)."""
+    return {s.code: s for s in SPECS.values() if s.node_distance is None or (data and s.kind in DATA_BINDINGS)}
+
+
+def data_bindings(program: Program) -> set[int]:
+    """The binding numbers of the data buffers ``program``'s kinds read (DATA_BINDINGS)."""
+    used = set(np.unique(program.data.view(np.int32)[:, CODE]).tolist())
+    return {SCENE_BINDINGS.numbers[DATA_BINDINGS[s.kind]] for c, s in _kinds(data=True).items()
+            if c in used and s.kind in DATA_BINDINGS}
 
 
 def _known_flags(program: Program, modified: bool = False) -> bool:
@@ -164,7 +176,7 @@ def kinds_key(program: Program) -> bytes | None:
     function; None where it holds a code that is neither a kind the generator knows nor PUSH, POP or HINT,
     or flags it does not know."""
     code = program.data.view(np.int32)[:, CODE]
-    kinds = _kinds()
+    kinds = _kinds(data=True)
     used = set(np.unique(code).tolist())
     if (not used <= set(kinds) | {CODE_PUSH, CODE_POP, CODE_HINT} or not used & set(kinds)
             or not _known_flags(program, modified=True)):
@@ -178,7 +190,7 @@ def kinds_source(program: Program) -> str:
     driver that runs every case of a switch with lanes masked off (lavapipe), each step then pays for the
     kinds of this scene instead of all of them."""
     code = program.data.view(np.int32)[:, CODE]
-    used = [s for c, s in sorted(_kinds().items()) if c in set(code.tolist())]
+    used = [s for c, s in sorted(_kinds(data=True).items()) if c in set(code.tolist())]
     *cases, last = used
     switch = [f"        case PRIM_{s.kind.upper()}: {{ return {s.call()}; }}" for s in cases]
     switch.append(f"        default: {{ return {last.call()}; }}")
@@ -227,6 +239,7 @@ class Specialiser:
         self._keys: dict[str, bytes | None] = {KINDS: None, UNROLLED: None}
         self._since = 0.0
         self._variants: dict[int, str] = {}  # id of each pipeline built: KINDS or UNROLLED (its bindings)
+        self._data: dict[int, set[int]] = {}  # id of each kinds pipeline built: the data bindings it reads
 
     def offer(self, program: Program) -> None:
         """Note the program the renderer now draws (each update); a structure new to it starts its clock."""
@@ -273,7 +286,8 @@ class Specialiser:
             return bind_entries(scene_entries)
         if variant == KINDS:  # the interpreter's own buffers: the kinds with buffers of their own keep the full one
             core = {SCENE_BINDINGS.numbers[n] for n in ("insts", "scene_info", "cells", "mods")}
-            return [e for e in scene_entries if e["binding"] in core | {MATERIAL_BINDINGS.numbers["materials"]}]
+            keep = core | self._data[id(pipeline)] | {MATERIAL_BINDINGS.numbers["materials"]}
+            return [e for e in scene_entries if e["binding"] in keep]
         return scene_entries
 
     @staticmethod
@@ -294,18 +308,20 @@ class Specialiser:
                 # generated here: the worker then only compiles
                 code = kinds_source(program) if variant == KINDS else source(program)
                 modified = len(program.modifiers) > 1  # (the kinds pipeline keeps the modifiers' code only then)
-                entry = self.entries[variant, key] = _Entry(_builder.submit(self._build, code, variant, modified))
+                data = data_bindings(program) if variant == KINDS else set()
+                entry = self.entries[variant, key] = _Entry(_builder.submit(self._build, code, variant, modified,
+                                                                            data))
                 while len(self.entries) > CACHE:
                     self.entries.popitem(last=False)
         return entry
 
-    def _build(self, code: str, variant: str, modified: bool) -> wgpu.GPUComputePipeline:
+    def _build(self, code: str, variant: str, modified: bool, data: set[int]) -> wgpu.GPUComputePipeline:
         # wgpu-py 0.32's create_compute_pipeline_async creates the pipeline synchronously on wgpu-native,
         # so the worker thread is what keeps the compile off the frame
         module = self.device.create_shader_module(label=f"render-{variant}", code=code)
         constants = {**self.interpreter, "MODIFIERS": float(modified)} if variant == KINDS else self.constants
         pipeline = self.device.create_compute_pipeline(layout="auto", compute={
             "module": module, "entry_point": "render", "constants": constants})
-        self._variants[id(pipeline)] = variant  # (before the warm-up draw, which binds it)
+        self._variants[id(pipeline)], self._data[id(pipeline)] = variant, data  # (before the warm-up draw)
         self.warm(pipeline)
         return pipeline
