@@ -1,11 +1,12 @@
 """The layers of docs/architecture.md, read from the source's imports: scene imports nothing of Copper's other
-packages, sdf (the numpy twin) nothing but scene, so that neither knows of the GPU or the GUI."""
+packages, sdf (the numpy twin) nothing but scene, so that neither knows of the GPU or the GUI; gpu nothing but
+those two (not the GUI, the mesher or the benchmark)."""
 
 import ast
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src"
-ALLOWED = {"scene": {"scene"}, "sdf": {"scene", "sdf"}}
+ALLOWED = {"scene": {"scene"}, "sdf": {"scene", "sdf"}, "gpu": {"scene", "sdf", "gpu"}}
 
 
 def copper_imports(source: str, package: list[str]) -> set[str]:
@@ -25,7 +26,7 @@ def copper_imports(source: str, package: list[str]) -> set[str]:
     return found
 
 
-def test_scene_and_sdf_import_no_layer_above():
+def test_scene_sdf_and_gpu_import_no_layer_above():
     bad = []
     for layer, allowed in ALLOWED.items():
         for path in sorted((SRC / "copper" / layer).rglob("*.py")):

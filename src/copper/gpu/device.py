@@ -82,3 +82,19 @@ def describe() -> str:
     """One line naming the adapter, its backend and driver."""
     info = adapter().info
     return f"{info['device']} ({info['backend_type']}, {info['adapter_type']}; driver {info['description']})"
+
+
+_probes: dict[int, wgpu.GPUBuffer] = {}
+
+
+def sync(device: wgpu.GPUDevice) -> None:
+    """Block until everything submitted so far has finished on the GPU.
+
+    By reading back a tiny buffer: the queue orders the copy after all earlier work. (wgpu-py 0.32's
+    ``on_submitted_work_done_sync`` fails on wgpu-native's newer callback signature.)
+    """
+    probe = _probes.get(id(device))
+    if probe is None:
+        probe = _probes[id(device)] = device.create_buffer(
+            size=16, usage=wgpu.BufferUsage.COPY_SRC | wgpu.BufferUsage.COPY_DST)
+    device.queue.read_buffer(probe, 0, 4)

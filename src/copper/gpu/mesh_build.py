@@ -28,7 +28,7 @@ from ..scene import SceneError
 from ..scene.mesh_grid import MeshGrid
 from ..sdf import mesh_field as mf
 from . import shaders
-from .device import GPUUnavailable, adapter
+from .device import GPUUnavailable, adapter, sync
 from .device import device as default_device
 from .layout import Bindings, Struct
 
@@ -190,8 +190,6 @@ class _Run:
         self.dev.queue.submit([enc.finish()])
 
     def _sync(self) -> None:
-        from ..bench.timing import sync
-
         sync(self.dev)
 
     def _scatter(self, entry: str, boxes: np.ndarray, counts: np.ndarray, report, **params) -> None:
