@@ -1,6 +1,7 @@
 """The cost of each part of a frame (docs/shading.md): the march alone, then the normal and the shading,
 the soft shadow, the ambient occlusion; each row adds one part; the last row is the resolve pass alone
-(the mean of the samples, sRGB, the outline), which every frame also runs. Same device, one process.
+(the mean of the samples, sRGB, the outline), which frames with a selection also run (the others store the
+mean in the render pass). Same device, one process.
 Each row is drawn by the pipeline the modeler settles on for it (``--pipeline auto``: the specialised one
 where it is built and faster, as ``copper.gpu.specialise`` chooses) or by the interpreter.
 

@@ -191,3 +191,48 @@ def test_an_empty_scene_renders_floor_and_sky(empty):
     assert np.isinf(f.depth[:8]).all() and np.isfinite(f.depth[-8:]).all()
     assert f.color[-8:, :, :3].std() > 0.5  # the floor's grid is drawn
     assert np.isclose(copper.distance(scene, [[0.0, 0.0, 0.0]])[0], 1e10, rtol=1e-3)  # far from everything
+
+
+def _every_tile_renderer() -> Renderer:
+    """A renderer whose plain pass stores no pixel and lists every tile: the scene's pipeline draws them all
+    (the reference for the pixels the plain pass stores without the scene)."""
+    from copper.gpu import shaders
+    r = Renderer(accelerate=False)
+    head = "fn plain_pixel(gid: vec2u) -> bool {\n"
+    code = shaders.source("render.wgsl")
+    assert head in code
+    module = r.device.create_shader_module(code=code.replace(head, head + "    if (params.size.x > 0u) {\n"
+                                                                      "        return false;\n    }\n"))
+    r.plains = {floor: r.device.create_compute_pipeline(layout="auto", compute={
+        "module": module, "entry_point": "plain", "constants": {"FLOOR": float(floor)}}) for floor in (False, True)}
+    return r
+
+
+def _listed_tiles(r: Renderer) -> int:
+    return int(np.frombuffer(r.device.queue.read_buffer(r.tiles, 0, 4), np.uint32)[0])
+
+
+@pytest.fixture(scope="module")
+def plain_and_every():
+    return Renderer(accelerate=False), _every_tile_renderer()
+
+
+@pytest.mark.parametrize("floor", [False, True])
+def test_the_pixels_away_from_the_scene_are_drawn_without_it_and_alike(floor, plain_and_every):
+    # a small sphere and a box on the floor, shadows and occlusion on, two samples a pixel, one selected
+    s = Scene(Group(children=[copper.sphere(0.5, position=(-1, 0, 0), id=3),
+                              copper.box((0.4, 0.4, 0.4), position=(1.2, -0.6, 0), id=4)]),
+              floor=floor, camera=Camera(target=(0, 0, 0), yaw=30, pitch=25, distance=9, fov=50))
+    s.render.floor_height, s.render.shadows, s.render.ambient_occlusion = -1.0, True, 1.0
+    size, tiles = (96, 64), 12 * 8
+    plain, every = plain_and_every
+    for selected in (frozenset(), frozenset({3})):
+        a, b = (r.render(s, size, selected=selected, samples=2) for r in (plain, every))
+        assert (a.ids == b.ids).all() and set(np.unique(a.ids)) == ({-1, 0, 3, 4} if floor else {-1, 3, 4})
+        assert np.abs(a.color.astype(int) - b.color.astype(int)).max() <= 1
+        assert np.allclose(a.depth, b.depth, rtol=1e-6)
+        assert _listed_tiles(every) == tiles
+        # the scene's pipeline drew only the tiles near the scene (with the floor: and near its shadow)
+        assert 4 < _listed_tiles(plain) < (0.4 if floor else 0.2) * tiles
+    if floor:  # and the floor is there, lit, where no tile is listed
+        assert (a.ids == 0).mean() > 0.3

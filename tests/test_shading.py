@@ -153,9 +153,13 @@ def _occlusion_renderer(cull: bool, count: bool = False) -> Renderer:
     """The brute-force renderer (no specialiser), with the floor's occlusion culled or not."""
     from copper.gpu import shaders
     r = Renderer(accelerate=False, count=count)
+    module, constants = shaders.module(r.device, "render.wgsl"), {
+        "COUNT_EVALUATIONS": float(count), "SHADE": 1.0, "CULL_AO": float(cull)}
     r.pipeline = r.device.create_compute_pipeline(layout="auto", compute={
-        "module": shaders.module(r.device, "render.wgsl"), "entry_point": "render", "constants": {
-            **r.scene.constants, "COUNT_EVALUATIONS": float(count), "SHADE": 1.0, "CULL_AO": float(cull)}})
+        "module": module, "entry_point": "render", "constants": {**r.scene.constants, **constants}})
+    r.plains = {floor: r.device.create_compute_pipeline(layout="auto", compute={
+        "module": module, "entry_point": "plain", "constants": {**constants, "FLOOR": float(floor)}})
+        for floor in (False, True)}  # (the pixels it stores take no taps: plain's cull is CULL_AO's too)
     return r
 
 

@@ -51,7 +51,12 @@ BINDINGS = Bindings("render_bindings", [
     # (a buffer of 16 bytes a pixel passes the binding size limit of some drivers, 128 MiB, at 3000x3000)
     ("sum_prev", 6, "", "texture_2d<f32>", "the sum so far (resolve: the one just written)"),
     ("sum_next", 7, "", "texture_storage_2d<rgba32float, write>", "the sum with this frame's sample"),
+    # the tiles that need the scene: plain lists them, render reads them (one buffer: _tile_buffer)
+    ("tiles", 8, "storage, read_write", "Tiles", "plain's"),
+    ("listed", 9, "storage, read", "ListedTiles", "render's"),
 ])
+INDIRECT_OFFSET = 4  # of the dispatch of render (x, y, z) in the tiles' buffer, after their count
+MAX_GROUPS = 65535  # workgroups along a dimension (render.wgsl's)
 _B = BINDINGS.numbers
 # The occlusion's radius, where the file leaves it to the scene, in typical primitive sizes
 AO_RADIUS = 0.4
@@ -163,13 +168,16 @@ class Renderer:
         self.scene = SceneBuffers(self.device, cull=accelerate, grid=True)
         render_constants = {"COUNT_EVALUATIONS": float(count), "SHADE": float(shade)}
         module = shaders.module(self.device, "render.wgsl")
-        self.pipeline, self.resolver = (self.device.create_compute_pipeline(layout="auto", compute={
-            "module": module, "entry_point": entry, "constants": {**self.scene.constants, **render_constants}})
-            for entry in ("render", "resolve"))
-        # the resolve without the outline's code, for frames with nothing selected: lavapipe runs the
-        # outline's loops with every lane masked off even then, two thirds of the resolve's cost
-        self.plain_resolver = self.device.create_compute_pipeline(layout="auto", compute={
-            "module": module, "entry_point": "resolve", "constants": {"DRAW_OUTLINE": 0.0}})
+        # plain: every pixel without the scene's code (the sky, the floor away from the scene), listing the
+        # tiles that need it, with the floor's code or without (frames without the floor); render (this or
+        # a specialised pipeline): those tiles; resolve: the outline
+        self.plains = {floor: self.device.create_compute_pipeline(layout="auto", compute={
+            "module": module, "entry_point": "plain", "constants": {**render_constants, "FLOOR": float(floor)}})
+            for floor in (False, True)}
+        self.pipeline = self.device.create_compute_pipeline(layout="auto", compute={
+            "module": module, "entry_point": "render", "constants": {**self.scene.constants, **render_constants}})
+        self.resolver = self.device.create_compute_pipeline(layout="auto", compute={
+            "module": module, "entry_point": "resolve"})
         # small scenes draw with a pipeline specialised to their structure once one is built and measured
         # faster (copper.gpu.specialise); the brute-force reference always interprets
         self.specialiser = Specialiser(self.device, render_constants, self._warm, self._race, interpreter={
@@ -180,6 +188,7 @@ class Renderer:
         self.size: tuple[int, int] = (0, 0)
         self.targets: dict[str, wgpu.GPUTexture] = {}
         self.sums: tuple[wgpu.GPUTexture, wgpu.GPUTexture] | None = None
+        self.tiles: wgpu.GPUBuffer | None = None
         self.frame = 0  # the sample the next encode() adds: 0 starts the sum again
         self.view: View | None = None  # of the last update
         self._binds: dict[tuple, tuple] = {}  # per (pipeline, frame parity): (key, bind group, pipeline)
@@ -193,25 +202,28 @@ class Renderer:
         usage = wgpu.TextureUsage.STORAGE_BINDING | wgpu.TextureUsage.COPY_SRC | wgpu.TextureUsage.TEXTURE_BINDING
         self.targets = create_targets(self.device, size, TARGET_FORMATS, usage)
         self.sums = _sum_textures(self.device, size)
+        self.tiles = _tile_buffer(self.device, size)
         self.size = size
         self.frame = 0
         self._binds = {}
 
-    def _entries(self, pipeline, params, targets, sums, parity: int) -> list[dict]:
+    def _entries(self, pipeline, params, targets, sums, tiles, parity: int) -> list[dict]:
         """Frame parity p writes sums[p] and reads sums[1 - p]; the resolve reads sums[p]."""
         def entry(name, resource):
             return {"binding": _B[name], "resource": resource}
 
         uniform = entry("params", {"buffer": params, "offset": 0, "size": PARAMS_BYTES})
-        if pipeline is self.resolver or pipeline is self.plain_resolver:
-            return [uniform, entry("sum_prev", sums[parity].create_view()),
-                    entry("out_color", targets["color"].create_view())]
-        scene = self.scene.entries()
-        if pipeline is not self.pipeline:
+        color = entry("out_color", targets["color"].create_view())
+        if pipeline is self.resolver:
+            return [uniform, entry("sum_prev", sums[parity].create_view()), color]
+        plain = any(pipeline is p for p in self.plains.values())
+        scene = [] if plain else self.scene.entries()  # (plain has no scene)
+        if pipeline is not self.pipeline and not plain:
             scene = self.specialiser.bind_entries(pipeline, scene)
-        return [*scene, uniform, entry("sum_prev", sums[1 - parity].create_view()),
+        return [*scene, uniform, color, entry("sum_prev", sums[1 - parity].create_view()),
                 entry("sum_next", sums[parity].create_view()),
-                entry("out_depth", targets["depth"].create_view()), entry("out_id", targets["ids"].create_view())]
+                entry("out_depth", targets["depth"].create_view()), entry("out_id", targets["ids"].create_view()),
+                entry("tiles" if plain else "listed", {"buffer": tiles, "offset": 0, "size": tiles.size})]
 
     def _bind_group(self, pipeline):
         key = (self.scene.generation, self.size)
@@ -219,7 +231,7 @@ class Renderer:
         cached = self._binds.get(slot)
         if cached is None or cached[0] != key or cached[2] is not pipeline:
             group = self.device.create_bind_group(layout=pipeline.get_bind_group_layout(0), entries=self._entries(
-                pipeline, self.params, self.targets, self.sums, self.frame % 2))
+                pipeline, self.params, self.targets, self.sums, self.tiles, self.frame % 2))
             self._binds = {k: v for k, v in self._binds.items() if v[0] == key}
             cached = self._binds[slot] = (key, group, pipeline)
         return cached[1]
@@ -264,21 +276,30 @@ class Renderer:
         return u
 
     def encode(self, encoder: wgpu.GPUCommandEncoder, timestamp_writes=None) -> None:
-        """Record the sample's dispatch and the resolve into ``encoder`` (after :meth:`update`)."""
+        """Record the sample into ``encoder`` (after :meth:`update`): every pixel without the scene, then the
+        tiles that need it, then, where something is selected, the resolve with its outline."""
         pipeline = self.active_pipeline()
         w, h = self.size
         kw = {"timestamp_writes": timestamp_writes} if timestamp_writes else {}
         groups = (-(-w // WORKGROUP), -(-h // WORKGROUP), 1)
+        plain = self.plain_pipeline()
+        encoder.clear_buffer(self.tiles, 0, 12)  # no tile listed: count and the dispatch's x and y
         cp = encoder.begin_compute_pass(**kw)
+        cp.set_pipeline(plain)
+        cp.set_bind_group(0, self._bind_group(plain))
+        cp.dispatch_workgroups(*groups)
         cp.set_pipeline(pipeline)
         cp.set_bind_group(0, self._bind_group(pipeline))
-        cp.dispatch_workgroups(*groups)
-        outline = self._params_now is None or self._params_now["flags"] & FLAG_OUTLINE
-        resolver = self.resolver if outline else self.plain_resolver
-        cp.set_pipeline(resolver)
-        cp.set_bind_group(0, self._bind_group(resolver))
-        cp.dispatch_workgroups(*groups)
+        cp.dispatch_workgroups_indirect(self.tiles, INDIRECT_OFFSET)
+        if self._params_now is None or self._params_now["flags"] & FLAG_OUTLINE:
+            cp.set_pipeline(self.resolver)
+            cp.set_bind_group(0, self._bind_group(self.resolver))
+            cp.dispatch_workgroups(*groups)
         cp.end()
+
+    def plain_pipeline(self):
+        """The pipeline of the next frame's pixels without the scene: with the floor's code where it shows."""
+        return self.plains[self._params_now is None or bool(self._params_now["flags"] & FLAG_FLOOR)]
 
     def active_pipeline(self):
         """The pipeline the next frame draws with: the scene's specialised one where it is built and
@@ -325,19 +346,20 @@ class Renderer:
 
     def _offscreen(self, pipeline, size, params):
         """A function that draws a frame of the current scene with ``pipeline`` and ``params`` into targets
-        of its own of ``size`` pixels (the sample alone, no resolve), and waits for it."""
+        of its own of ``size`` pixels (every tile listed: no plain pass, no resolve), and waits for it."""
         buffer = self.device.create_buffer_with_data(data=params.tobytes(), usage=wgpu.BufferUsage.UNIFORM)
         targets = create_targets(self.device, size, TARGET_FORMATS,
                                  wgpu.TextureUsage.STORAGE_BINDING | wgpu.TextureUsage.COPY_SRC)
+        tiles, groups = _tile_buffer(self.device, size, listed=True), _tile_groups(size)
         group = self.device.create_bind_group(layout=pipeline.get_bind_group_layout(0), entries=self._entries(
-            pipeline, buffer, targets, _sum_textures(self.device, size), 0))
+            pipeline, buffer, targets, _sum_textures(self.device, size), tiles, 0))
 
         def draw() -> None:
             enc = self.device.create_command_encoder()
             cp = enc.begin_compute_pass()
             cp.set_pipeline(pipeline)
             cp.set_bind_group(0, group)
-            cp.dispatch_workgroups(-(-size[0] // WORKGROUP), -(-size[1] // WORKGROUP), 1)
+            cp.dispatch_workgroups(*groups)
             cp.end()
             self.device.queue.submit([enc.finish()])
             read_texture(self.device, targets["ids"], (0, 0), (1, 1))  # returns once the frame is done
@@ -377,6 +399,25 @@ def _sum_textures(device: wgpu.GPUDevice, size) -> tuple[wgpu.GPUTexture, wgpu.G
     return tuple(device.create_texture(size=(size[0], size[1], 1), format=wgpu.TextureFormat.rgba32float,
                                        label="sum", usage=wgpu.TextureUsage.STORAGE_BINDING
                                        | wgpu.TextureUsage.TEXTURE_BINDING) for _ in range(2))
+
+
+def _tile_groups(size) -> tuple[int, int, int]:
+    """The dispatch of render.wgsl's render over every tile (WORKGROUP pixels square) of ``size``."""
+    n = -(-size[0] // WORKGROUP) * -(-size[1] // WORKGROUP)
+    return min(n, MAX_GROUPS), -(-n // MAX_GROUPS), 1
+
+
+def _tile_buffer(device: wgpu.GPUDevice, size, listed: bool = False) -> wgpu.GPUBuffer:
+    """render.wgsl's Tiles for ``size``: the count of the tiles that need the scene, the dispatch over
+    them, and their list; none listed (plain lists them), or with ``listed`` every tile."""
+    cols = -(-size[0] // WORKGROUP)
+    n = cols * -(-size[1] // WORKGROUP)
+    y, x = np.divmod(np.arange(n, dtype=np.uint32), np.uint32(cols))
+    head = [n, *_tile_groups(size)] if listed else [0, 0, 0, 1]
+    data = np.concatenate([np.array(head, np.uint32), (x | (y << np.uint32(16))) if listed else 0 * x])
+    usage = wgpu.BufferUsage
+    return device.create_buffer_with_data(data=data.tobytes(), usage=usage.STORAGE | usage.INDIRECT | usage.COPY_DST
+                                          | usage.COPY_SRC)
 
 
 _renderer: Renderer | None = None

@@ -1,8 +1,10 @@
-// The renderer (docs/shading.md). `render`: one invocation per pixel sphere-traces one sample of the scene
-// at this frame's offset inside the pixel, shades it in linear light, tone maps it and adds it to the
+// The renderer (docs/shading.md). `render_pixel`: one invocation per pixel sphere-traces one sample of the
+// scene at this frame's offset inside the pixel, shades it in linear light, tone maps it and adds it to the
 // pixel's running sum; the first frame's sample sits at the pixel centre and also writes the depth
 // (distance along the ray, world units) and the id of what it hit (floor 0, background -1), so picking
-// stays exact. `resolve`: the mean of the samples, encoded to sRGB, with the selection's outline.
+// stays exact. `plain` runs it on every pixel without the scene and lists the tiles that need it; `render`
+// runs it on those. Without a selection the pixel's mean, encoded to sRGB, is stored there too; with one,
+// `resolve` stores it with the selection's outline.
 //
 // Every length is relative to the scene's size and the camera (params.scale), so scenes of 0.001 and of
 // 10000 units render alike.
@@ -24,6 +26,9 @@ override COUNT_EVALUATIONS: bool = false;  // true in the benchmark's counting b
 override SHADE: bool = true;
 // False: every floor point takes its occlusion taps, however far from the scene (the tests' reference).
 override CULL_AO: bool = true;
+// False: plain's pipeline for frames without the floor, compiled without its code (a CPU driver such as
+// lavapipe runs the floor's shading, lanes masked off, on every sky pixel otherwise)
+override FLOOR: bool = true;
 
 {{ RenderParams }}
 
@@ -197,26 +202,191 @@ fn wants_shadow(p: vec3f, n: vec3f) -> bool {
     return SHADE && flag(FLAG_SHADOWS) && dot(n, params.light_pos.xyz - p) > 0.0;
 }
 
-@compute @workgroup_size(8, 8)
-fn render(@builtin(global_invocation_id) gid: vec3u) {
-    if (gid.x >= params.size.x || gid.y >= params.size.y) {
-        return;
-    }
+// The tiles of 8x8 pixels (a workgroup each) with a pixel that needs the scene: `plain` lists them and
+// makes the dispatch of `render` over them (x, y, z: workgroups; the list's index is y * MAX_GROUPS + x)
+const MAX_GROUPS: u32 = 65535u;   // WebGPU's maxComputeWorkgroupsPerDimension
+const TILE: u32 = 8u;
+
+struct Tiles {
+    count: atomic<u32>,
+    x: atomic<u32>,
+    y: atomic<u32>,
+    z: u32,              // 1, written once (Renderer)
+    list: array<u32>,    // x | y << 16, in tiles
+}
+
+struct ListedTiles {
+    count: u32,
+    x: u32,
+    y: u32,
+    z: u32,
+    list: array<u32>,
+}
+
+// Whether a pixel of this workgroup's tile needs the scene
+var<workgroup> tile_needs_scene: atomic<u32>;
+
+struct Ray {
+    ro: vec3f,
+    rd: vec3f,
+    pixel_angle: f32,
+}
+
+// The ray through this frame's sample of pixel gid
+fn pixel_ray(gid: vec2u) -> Ray {
     let res = vec2f(params.size);
-    let px = vec2f(gid.xy) + params.jitter.xy;
+    let px = vec2f(gid) + params.jitter.xy;
     let tan_half = params.eye.w;
     let u = (2.0 * px.x / res.x - 1.0) * tan_half * params.forward.w;
     let v = (1.0 - 2.0 * px.y / res.y) * tan_half;
-    let ro = params.eye.xyz;
     let rd = normalize(params.forward.xyz + u * params.right.xyz + v * params.up.xyz);
-    let pixel_angle = 2.0 * tan_half / res.y;
+    return Ray(params.eye.xyz, rd, 2.0 * tan_half / res.y);
+}
+
+// The span of the ray that is marched: inside the scene's box (an unbounded scene: to the far end), before
+// the floor; empty (x > y) where the scene is not marched at all
+fn march_span(ray: Ray, t_floor: f32) -> vec2f {
+    let span = select(box_span(ray.ro, ray.rd, 1e-3 * params.box_hi.w), vec2f(0.0, far()), flag(FLAG_UNBOUNDED));
+    let t_end = min(min(span.y, t_floor), far());
+    return select(vec2f(span.x, t_end), vec2f(1.0, 0.0), params.max_steps == 0u);
+}
+
+// The floor's normal, towards the eye
+fn floor_normal(ro: vec3f) -> vec3f {
+    return vec3f(0.0, sign(ro.y - params.scale.w), 0.0);
+}
+
+// The shadow march from hit point p (normal n) as it starts: none (t >= t_max) where it is not wanted
+fn begin_shadow(p: vec3f, n: vec3f, t: f32) -> Shadow {
+    if (wants_shadow(p, n)) {
+        return shadow_start(p, n, t);
+    }
+    return Shadow(p, n, 1.0, 0.0, 1.0);
+}
+
+// Whether hit point p takes the occlusion's taps
+fn takes_occlusion(p: vec3f, on_floor: bool) -> bool {
+    return flag(FLAG_AO) && !(CULL_AO && on_floor && occlusion_free(p));
+}
+
+fn occlusion(occ: f32) -> f32 {
+    return select(1.0, clamp(1.0 - params.shade.z * AO_GAIN * occ / params.shade.w, 0.0, 1.0), flag(FLAG_AO));
+}
+
+// The colour of a hit with its albedo and material, its shadow and occlusion factors
+fn lit(ray: Ray, p: vec3f, n: vec3f, base: vec3f, mat: vec3f, shadow: f32, ao: f32) -> vec3f {
+    if (SHADE) {
+        return tone_map(shade(p, n, -ray.rd, base, mat, shadow, ao));
+    }
+    return base;
+}
+
+const FLOOR_MATERIAL: vec3f = vec3f(0.9, 0.0, 0.0);
+
+// The floor's colour at distance t along the ray, lit with those factors
+fn floor_lit(ray: Ray, t: f32, n: vec3f, shadow: f32, ao: f32) -> vec3f {
+    let p = ray.ro + ray.rd * t;
+    let base = floor_color(p, t * ray.pixel_angle / max(abs(ray.rd.y), 0.05));
+    // far floor fades into the horizon's sky, where its grid would only alias
+    return mix(lit(ray, p, n, base, FLOOR_MATERIAL, shadow, ao), sky(0.0), smoothstep(0.05, 0.6, t / far()));
+}
+
+// Store the sample: add it to the pixel's sum (the first also writes depth and id) and, without a
+// selection, the mean so far, sRGB (the resolve's work)
+fn store_sample(gid: vec2u, color: vec3f, selected: f32, depth: f32, id: i32) {
+    let pix = vec2i(gid);
+    var sum = vec4f(color, selected);
+    if (params.frame == 0u) {
+        textureStore(out_depth, pix, vec4f(select(depth, f32(evaluations), COUNT_EVALUATIONS), 0.0, 0.0, 0.0));
+        textureStore(out_id, pix, vec4i(id, 0, 0, 0));
+    } else {
+        sum = textureLoad(sum_prev, pix, 0) + vec4f(color, 0.0);
+    }
+    textureStore(sum_next, pix, sum);
+    if (!flag(FLAG_OUTLINE)) {
+        textureStore(out_color, pix, vec4f(linear_to_srgb(sum.rgb / f32(params.frame + 1u)), 1.0));
+    }
+}
+
+// Pixel gid without the scene, where it needs none: the sky, or the floor whose shadow ray stays away from
+// the scene and that takes no occlusion taps (render_pixel's values for it); false where it needs the scene.
+fn plain_pixel(gid: vec2u) -> bool {
+    let ray = pixel_ray(gid);
+    let t_floor = floor_hit(ray.ro, ray.rd);
+    let span = march_span(ray, t_floor);
+    if (span.x <= span.y) {
+        return false;
+    }
+    var color = sky(ray.rd.y);
+    var depth = 1e30;
+    var id = -1;
+    if (FLOOR && t_floor < far()) {
+        let n = floor_normal(ray.ro);
+        let p = ray.ro + ray.rd * t_floor;
+        if (SHADE) {
+            let sh = begin_shadow(p, n, t_floor);
+            if (sh.t < sh.t_max || takes_occlusion(p, true)) {
+                return false;
+            }
+        }
+        color = floor_lit(ray, t_floor, n, select(1.0, shadow_factor(1.0), wants_shadow(p, n)), occlusion(0.0));
+        depth = t_floor;
+        id = FLOOR_ID;
+    }
+    store_sample(gid, color, 0.0, depth, id);
+    return true;
+}
+
+// Every pixel, without the scene's code: the pixels that need none are stored here; a tile with any other
+// is listed for `render`, which draws the whole tile. So the interpreter, and the registers it holds, runs
+// only where the scene is.
+@compute @workgroup_size(8, 8)
+fn plain(@builtin(global_invocation_id) gid: vec3u, @builtin(workgroup_id) wg: vec3u,
+         @builtin(local_invocation_index) li: u32) {
+    if (li == 0u) {
+        atomicStore(&tile_needs_scene, 0u);  // (lavapipe does not zero workgroup memory for wgpu)
+    }
+    workgroupBarrier();
+    var needs = false;
+    if (gid.x < params.size.x && gid.y < params.size.y) {
+        needs = !plain_pixel(gid.xy);
+    }
+    atomicOr(&tile_needs_scene, select(0u, 1u, needs));
+    workgroupBarrier();
+    if (li == 0u && atomicLoad(&tile_needs_scene) != 0u) {
+        let slot = atomicAdd(&tiles.count, 1u);
+        tiles.list[slot] = wg.x | (wg.y << 16u);
+        atomicMax(&tiles.x, min(slot + 1u, MAX_GROUPS));
+        atomicMax(&tiles.y, slot / MAX_GROUPS + 1u);
+    }
+}
+
+// The tiles `plain` listed, dispatched indirectly (or, to time a pipeline, every tile listed by hand)
+@compute @workgroup_size(8, 8)
+fn render(@builtin(workgroup_id) wg: vec3u, @builtin(local_invocation_id) lid: vec3u) {
+    let i = wg.y * MAX_GROUPS + wg.x;
+    if (i >= listed.count) {
+        return;
+    }
+    let tile = listed.list[i];
+    let gid = vec2u(tile & 0xffffu, tile >> 16u) * TILE + lid.xy;
+    if (gid.x < params.size.x && gid.y < params.size.y) {
+        render_pixel(gid);
+    }
+}
+
+// One sample of pixel gid, with the scene
+fn render_pixel(gid: vec2u) {
+    let ray = pixel_ray(gid);
+    let ro = ray.ro;
+    let rd = ray.rd;
+    let pixel_angle = ray.pixel_angle;
     let size = params.box_hi.w;   // the scene's size (its box's diagonal), for tolerances
 
-    // march the scene only inside its box (an unbounded one: to the far end) and before the floor
     let t_floor = floor_hit(ro, rd);
-    let span = select(box_span(ro, rd, 1e-3 * size), vec2f(0.0, far()), flag(FLAG_UNBOUNDED));
+    let span = march_span(ray, t_floor);
     var t = span.x;
-    let t_end = min(min(span.y, t_floor), far());
+    let t_end = span.y;
     var hit = false;
     var on_floor = false;
     var phase = PHASE_MARCH;
@@ -226,7 +396,7 @@ fn render(@builtin(global_invocation_id) gid: vec3u) {
     var h = 0.0;              // the normal's tap offset
     var sh = Shadow(ro, rd, 0.0, 0.0, 1.0);
     var occ = 0.0;            // the occlusion's sum
-    var missed = t > t_end || params.max_steps == 0u;
+    var missed = t > t_end;
     loop {
         if (missed) {
             // the scene is not hit: the floor, if the ray meets it, with its shadow; else the sky
@@ -238,22 +408,18 @@ fn render(@builtin(global_invocation_id) gid: vec3u) {
                 hit = true;
                 on_floor = true;
                 p = ro + rd * t;
-                n = vec3f(0.0, sign(ro.y - params.scale.w), 0.0);
+                n = floor_normal(ro);
                 phase = select(PHASE_DONE, PHASE_SHADOW, SHADE);
             }
         }
         if (phase == PHASE_SHADOW && steps == 0u) {
             // entering the shadow phase (steps counts its steps from here)
-            sh.t = 1.0;
-            sh.t_max = 0.0;
-            if (wants_shadow(p, n)) {
-                sh = shadow_start(p, n, t);
-            }
+            sh = begin_shadow(p, n, t);
             if (sh.t >= sh.t_max) {
                 phase = PHASE_AO;
             }
         }
-        if (phase == PHASE_AO && steps == 0u && (!flag(FLAG_AO) || (CULL_AO && on_floor && occlusion_free(p)))) {
+        if (phase == PHASE_AO && steps == 0u && !takes_occlusion(p, on_floor)) {
             phase = PHASE_DONE;
         }
         if (phase == PHASE_DONE) {
@@ -312,49 +478,20 @@ fn render(@builtin(global_invocation_id) gid: vec3u) {
         }
     }
     let shadow = select(1.0, shadow_factor(sh.res), hit && wants_shadow(p, n));
-    let ao = select(1.0, clamp(1.0 - params.shade.z * AO_GAIN * occ / params.shade.w, 0.0, 1.0), flag(FLAG_AO));
-
-    var color = sky(rd.y);   // the sky shows as its colours are set, past the tone curve
-    var id = -1;
-    var selected = 0.0;
-    var depth = 1e30;
-    if (hit) {
-        depth = t;
-        id = FLOOR_ID;
-        var base: vec3f;
-        var mat = vec3f(0.9, 0.0, 0.0);
-        if (on_floor) {
-            base = floor_color(p, t * pixel_angle / max(abs(rd.y), 0.05));
-        } else {
-            let s = scene_sample(p);
-            id = s.id;
-            base = srgb_to_linear(s.color);
-            mat = s.mat;
-            selected = select(0.0, 1.0, (s.flags & FLAG_SELECTED) != 0);
-        }
-        if (SHADE) {
-            color = tone_map(shade(p, n, -rd, base, mat, shadow, ao));
-        } else {
-            color = base;
-        }
-        if (on_floor) {
-            // far floor fades into the horizon's sky, where its grid would only alias
-            color = mix(color, sky(0.0), smoothstep(0.05, 0.6, t / far()));
-        }
-    }
-    let pix = vec2i(gid.xy);
-    if (params.frame == 0u) {
-        textureStore(sum_next, pix, vec4f(color, selected));
-        textureStore(out_depth, pix, vec4f(select(depth, f32(evaluations), COUNT_EVALUATIONS), 0.0, 0.0, 0.0));
-        textureStore(out_id, pix, vec4i(id, 0, 0, 0));
+    let ao = occlusion(occ);
+    if (on_floor) {
+        store_sample(gid, floor_lit(ray, t, n, shadow, ao), 0.0, t, FLOOR_ID);
+    } else if (hit) {
+        let s = scene_sample(p);
+        let selected = select(0.0, 1.0, (s.flags & FLAG_SELECTED) != 0);
+        store_sample(gid, lit(ray, p, n, srgb_to_linear(s.color), s.mat, shadow, ao), selected, t, s.id);
     } else {
-        textureStore(sum_next, pix, textureLoad(sum_prev, pix, 0) + vec4f(color, 0.0));
+        store_sample(gid, sky(rd.y), 0.0, 1e30, -1);   // the sky shows as its colours are set, past the tone curve
     }
 }
 
-// resolve reads the sum the frame's render wrote, bound as sum_prev
-// False: the resolve of frames without a selection, compiled without the outline (Renderer.plain_resolver)
-override DRAW_OUTLINE: bool = true;
+// resolve (of frames with a selection only: the others resolve in render_pixel) reads the sum the frame's
+// render wrote, bound as sum_prev
 
 fn selected_at(x: i32, y: i32) -> bool {
     let c = clamp(vec2i(x, y), vec2i(0), vec2i(params.size) - 1);
@@ -368,7 +505,7 @@ fn resolve(@builtin(global_invocation_id) gid: vec3u) {
     }
     let a = textureLoad(sum_prev, vec2i(gid.xy), 0);
     var color = a.rgb / f32(params.frame + 1u);
-    if (DRAW_OUTLINE && (params.flags & FLAG_OUTLINE) != 0u) {
+    if ((params.flags & FLAG_OUTLINE) != 0u) {
         // the outline: pixels within OUTLINE_PX of the border between the selection and the rest
         let x = i32(gid.x);
         let y = i32(gid.y);
