@@ -26,9 +26,10 @@ def parts(renderer, size):
     if not hasattr(renderer, "plain_pipeline"):
         return {}
     groups = (-(-size[0] // WORKGROUP), -(-size[1] // WORKGROUP), 1)
+    n = groups[0] * groups[1]
 
     def plain(enc, timestamp_writes=None):
-        enc.clear_buffer(renderer.tiles, 0, 12)
+        enc.clear_buffer(renderer.tiles, 0, 4 * (n + 3))
         cp = enc.begin_compute_pass(**({"timestamp_writes": timestamp_writes} if timestamp_writes else {}))
         plain = renderer.plain_pipeline()
         cp.set_pipeline(plain)
@@ -41,7 +42,7 @@ def parts(renderer, size):
         cp = enc.begin_compute_pass(**({"timestamp_writes": timestamp_writes} if timestamp_writes else {}))
         cp.set_pipeline(pipeline)
         cp.set_bind_group(0, renderer._bind_group(pipeline))
-        cp.dispatch_workgroups_indirect(renderer.tiles, 4)
+        cp.dispatch_workgroups_indirect(renderer.tiles, 4 * (n + 1))
         cp.end()
     return {"copper: plain pass": plain, "copper: listed tiles": listed}
 

@@ -209,7 +209,10 @@ def _every_tile_renderer() -> Renderer:
 
 
 def _listed_tiles(r: Renderer) -> int:
-    return int(np.frombuffer(r.device.queue.read_buffer(r.tiles, 0, 4), np.uint32)[0])
+    words = np.frombuffer(r.device.queue.read_buffer(r.tiles), np.uint32)
+    n = (len(words) - 4) // 2  # (flags, count, x, y, z, list)
+    assert words[:n].sum() == words[n]  # each listed tile once
+    return int(words[n])
 
 
 @pytest.fixture(scope="module")

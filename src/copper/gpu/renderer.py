@@ -52,10 +52,9 @@ BINDINGS = Bindings("render_bindings", [
     ("sum_prev", 6, "", "texture_2d<f32>", "the sum so far (resolve: the one just written)"),
     ("sum_next", 7, "", "texture_storage_2d<rgba32float, write>", "the sum with this frame's sample"),
     # the tiles that need the scene: plain lists them, render reads them (one buffer: _tile_buffer)
-    ("tiles", 8, "storage, read_write", "Tiles", "plain's"),
-    ("listed", 9, "storage, read", "ListedTiles", "render's"),
+    ("tiles", 8, "storage, read_write", "array<atomic<u32>>", "plain's"),
+    ("listed", 9, "storage, read", "array<u32>", "render's"),
 ])
-INDIRECT_OFFSET = 4  # of the dispatch of render (x, y, z) in the tiles' buffer, after their count
 MAX_GROUPS = 65535  # workgroups along a dimension (render.wgsl's)
 _B = BINDINGS.numbers
 # The occlusion's radius, where the file leaves it to the scene, in typical primitive sizes
@@ -283,14 +282,15 @@ class Renderer:
         kw = {"timestamp_writes": timestamp_writes} if timestamp_writes else {}
         groups = (-(-w // WORKGROUP), -(-h // WORKGROUP), 1)
         plain = self.plain_pipeline()
-        encoder.clear_buffer(self.tiles, 0, 12)  # no tile listed: count and the dispatch's x and y
+        n = _tile_total(self.size)
+        encoder.clear_buffer(self.tiles, 0, 4 * (n + 3))  # no tile listed: the flags, count, dispatch x and y
         cp = encoder.begin_compute_pass(**kw)
         cp.set_pipeline(plain)
         cp.set_bind_group(0, self._bind_group(plain))
         cp.dispatch_workgroups(*groups)
         cp.set_pipeline(pipeline)
         cp.set_bind_group(0, self._bind_group(pipeline))
-        cp.dispatch_workgroups_indirect(self.tiles, INDIRECT_OFFSET)
+        cp.dispatch_workgroups_indirect(self.tiles, 4 * (n + 1))
         if self._params_now is None or self._params_now["flags"] & FLAG_OUTLINE:
             cp.set_pipeline(self.resolver)
             cp.set_bind_group(0, self._bind_group(self.resolver))
@@ -401,20 +401,25 @@ def _sum_textures(device: wgpu.GPUDevice, size) -> tuple[wgpu.GPUTexture, wgpu.G
                                        | wgpu.TextureUsage.TEXTURE_BINDING) for _ in range(2))
 
 
+def _tile_total(size) -> int:
+    """The number of tiles (WORKGROUP pixels square) of ``size``."""
+    return -(-size[0] // WORKGROUP) * -(-size[1] // WORKGROUP)
+
+
 def _tile_groups(size) -> tuple[int, int, int]:
-    """The dispatch of render.wgsl's render over every tile (WORKGROUP pixels square) of ``size``."""
-    n = -(-size[0] // WORKGROUP) * -(-size[1] // WORKGROUP)
+    """The dispatch of render.wgsl's render over every tile of ``size``."""
+    n = _tile_total(size)
     return min(n, MAX_GROUPS), -(-n // MAX_GROUPS), 1
 
 
 def _tile_buffer(device: wgpu.GPUDevice, size, listed: bool = False) -> wgpu.GPUBuffer:
-    """render.wgsl's Tiles for ``size``: the count of the tiles that need the scene, the dispatch over
-    them, and their list; none listed (plain lists them), or with ``listed`` every tile."""
-    cols = -(-size[0] // WORKGROUP)
-    n = cols * -(-size[1] // WORKGROUP)
+    """render.wgsl's tiles of ``size`` (a flag each, the count listed, the dispatch over them, the list);
+    none listed (plain lists them), or with ``listed`` every tile."""
+    cols, n = -(-size[0] // WORKGROUP), _tile_total(size)
     y, x = np.divmod(np.arange(n, dtype=np.uint32), np.uint32(cols))
     head = [n, *_tile_groups(size)] if listed else [0, 0, 0, 1]
-    data = np.concatenate([np.array(head, np.uint32), (x | (y << np.uint32(16))) if listed else 0 * x])
+    data = np.concatenate([np.full(n, int(listed), np.uint32), np.array(head, np.uint32),
+                           (x | (y << np.uint32(16))) if listed else 0 * x])
     usage = wgpu.BufferUsage
     return device.create_buffer_with_data(data=data.tobytes(), usage=usage.STORAGE | usage.INDIRECT | usage.COPY_DST
                                           | usage.COPY_SRC)

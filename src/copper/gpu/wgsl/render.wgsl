@@ -203,28 +203,19 @@ fn wants_shadow(p: vec3f, n: vec3f) -> bool {
 }
 
 // The tiles of 8x8 pixels (a workgroup each) with a pixel that needs the scene: `plain` lists them and
-// makes the dispatch of `render` over them (x, y, z: workgroups; the list's index is y * MAX_GROUPS + x)
+// makes the dispatch of `render` over them. Their buffer (copper.gpu.renderer._tile_buffer), for n tiles:
+// a flag per tile (set: listed), the count listed, the dispatch's workgroups x, y, z (the list's index is
+// y * MAX_GROUPS + x), the list (x | y << 16, in tiles).
 const MAX_GROUPS: u32 = 65535u;   // WebGPU's maxComputeWorkgroupsPerDimension
 const TILE: u32 = 8u;
 
-struct Tiles {
-    count: atomic<u32>,
-    x: atomic<u32>,
-    y: atomic<u32>,
-    z: u32,              // 1, written once (Renderer)
-    list: array<u32>,    // x | y << 16, in tiles
+fn tile_columns() -> u32 {
+    return (params.size.x + TILE - 1u) / TILE;
 }
 
-struct ListedTiles {
-    count: u32,
-    x: u32,
-    y: u32,
-    z: u32,
-    list: array<u32>,
+fn tile_count() -> u32 {
+    return tile_columns() * ((params.size.y + TILE - 1u) / TILE);
 }
-
-// Whether a pixel of this workgroup's tile needs the scene
-var<workgroup> tile_needs_scene: atomic<u32>;
 
 struct Ray {
     ro: vec3f,
@@ -338,37 +329,31 @@ fn plain_pixel(gid: vec2u) -> bool {
 }
 
 // Every pixel, without the scene's code: the pixels that need none are stored here; a tile with any other
-// is listed for `render`, which draws the whole tile. So the interpreter, and the registers it holds, runs
-// only where the scene is.
+// is listed (by the first of its pixels to set its flag) for `render`, which draws the whole tile. So the
+// interpreter, and the registers it holds, runs only where the scene is. (No workgroup barrier: on
+// lavapipe two of them cost a quarter of this pass.)
 @compute @workgroup_size(8, 8)
-fn plain(@builtin(global_invocation_id) gid: vec3u, @builtin(workgroup_id) wg: vec3u,
-         @builtin(local_invocation_index) li: u32) {
-    if (li == 0u) {
-        atomicStore(&tile_needs_scene, 0u);  // (lavapipe does not zero workgroup memory for wgpu)
-    }
-    workgroupBarrier();
-    var needs = false;
-    if (gid.x < params.size.x && gid.y < params.size.y) {
-        needs = !plain_pixel(gid.xy);
-    }
-    atomicOr(&tile_needs_scene, select(0u, 1u, needs));
-    workgroupBarrier();
-    if (li == 0u && atomicLoad(&tile_needs_scene) != 0u) {
-        let slot = atomicAdd(&tiles.count, 1u);
-        tiles.list[slot] = wg.x | (wg.y << 16u);
-        atomicMax(&tiles.x, min(slot + 1u, MAX_GROUPS));
-        atomicMax(&tiles.y, slot / MAX_GROUPS + 1u);
+fn plain(@builtin(global_invocation_id) gid: vec3u, @builtin(workgroup_id) wg: vec3u) {
+    if (gid.x < params.size.x && gid.y < params.size.y && !plain_pixel(gid.xy)) {
+        if (atomicOr(&tiles[wg.y * tile_columns() + wg.x], 1u) == 0u) {
+            let n = tile_count();
+            let slot = atomicAdd(&tiles[n], 1u);
+            atomicStore(&tiles[n + 4u + slot], wg.x | (wg.y << 16u));
+            atomicMax(&tiles[n + 1u], min(slot + 1u, MAX_GROUPS));
+            atomicMax(&tiles[n + 2u], slot / MAX_GROUPS + 1u);
+        }
     }
 }
 
 // The tiles `plain` listed, dispatched indirectly (or, to time a pipeline, every tile listed by hand)
 @compute @workgroup_size(8, 8)
 fn render(@builtin(workgroup_id) wg: vec3u, @builtin(local_invocation_id) lid: vec3u) {
+    let n = tile_count();
     let i = wg.y * MAX_GROUPS + wg.x;
-    if (i >= listed.count) {
+    if (i >= listed[n]) {
         return;
     }
-    let tile = listed.list[i];
+    let tile = listed[n + 4u + i];
     let gid = vec2u(tile & 0xffffu, tile >> 16u) * TILE + lid.xy;
     if (gid.x < params.size.x && gid.y < params.size.y) {
         render_pixel(gid);
