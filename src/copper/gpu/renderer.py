@@ -44,7 +44,7 @@ PARAMS = Struct("RenderParams", [
 PARAMS_BYTES = PARAMS.nbytes
 BINDINGS = Bindings("render_bindings", [
     ("params", 2, "uniform", "RenderParams", ""),
-    ("out_color", 3, "", "texture_storage_2d<rgba8unorm, write>", "sRGB: resolve's"),
+    ("out_color", 3, "", "texture_storage_2d<rgba8unorm, write>", "sRGB, the samples' mean"),
     ("out_depth", 4, "", "texture_storage_2d<r32float, write>", "the first sample's"),
     ("out_id", 5, "", "texture_storage_2d<r32sint, write>", "the first sample's"),
     # Per pixel, rgb the samples' sum and w 1 where the selection is, in two textures that swap each frame
