@@ -18,6 +18,7 @@ $$ endif
     var pt = p;   // the point the instructions see: a modified node's PUSH moves it, its POP puts it back
     var msp: i32 = 0;   // modified nodes open
     var event = 0u;   // the modified PUSH (1) or POP (2) at i, to serve
+    var enter = NO_ENTER;   // the PUSH whose next pass starts now (the point goes in through its modifiers)
     let cell = grid_cell(p);
     var resume: u32 = 0u;   // a skipped PUSH's jump target: runs before it that it reaches into resume there
     var run = cell.run;
@@ -44,7 +45,7 @@ $$ endif
                 mod_point[ms] = pt;
                 mod_state[ms] = 0u;
                 msp = ms + 1;
-                pt = mod_enter(i, ms);
+                enter = i;
                 bound = FAR;
                 i++;
             } else if (event == 2u) {   // its POP: the pass's value; the next copy, or the node's value folded in
@@ -64,7 +65,7 @@ $$ endif
                 pt = mod_point[ms];
                 if (bitcast<u32>(r.y) != 0u) {
                     let push = u32(insts[i].code.w >> JUMP_SHIFT);
-                    pt = mod_enter(push, ms);
+                    enter = push;
 $$ if SAMPLE
                     acc = empty_sample();
 $$ else
@@ -84,6 +85,10 @@ $$ endif
                     i++;
                 }
                 bound = FAR;
+            }
+            if (enter != NO_ENTER) {   // the point for the pass that starts at the PUSH `enter`, at the top level
+                pt = mod_enter(enter, msp - 1);
+                enter = NO_ENTER;
             }
         }
         event = 0u;

@@ -222,6 +222,8 @@ fn mod_final(i: u32, ms: i32, d: f32) -> f32 {
     return out;
 }
 
+const NO_ENTER: u32 = 0xffffffffu;   // (the interpreter's `enter`: no pass starts)
+
 // Per open modified node: the point it saved, its odometer and the least value of its passes so far.
 var<private> mod_point: array<vec3f, MAX_NESTED>;
 var<private> mod_state: array<u32, MAX_NESTED>;
