@@ -86,6 +86,18 @@ def pack(modifiers, boxes, a: np.ndarray, t: np.ndarray, stretch: float, general
     return out.astype(np.float32)
 
 
+def kinds_mask(records: np.ndarray) -> int:
+    """The modifier kinds that the records ``records`` (a program's buffer of them: row 0 unused, then one
+    record after another) hold, as the bits ``1 << code`` (modifiers.wgsl's MOD_KINDS); 0 for none."""
+    mask, at = 0, 1
+    while at < len(records):
+        n = int(records[at, 0])
+        for code in records[at + MOD_HEADER:at + MOD_HEADER + MOD_WORDS * n:MOD_WORDS, 0].astype(int).tolist():
+            mask |= 1 << code
+        at += MOD_HEADER + MOD_WORDS * n
+    return mask
+
+
 def wgsl_definitions() -> dict[str, str]:
     """The modifier codes and limits as WGSL constants (``modifier_constants``)."""
     lines = [f"const MOD_{s.kind.upper()}: u32 = {s.code}u;" for s in twin.SPECS.values()]

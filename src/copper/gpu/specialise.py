@@ -40,7 +40,7 @@ import numpy as np
 import wgpu
 
 from ..sdf.primitives import SPECS
-from . import shaders
+from . import modifier_records, shaders
 from .layout import MATERIAL_BINDINGS
 from .program import (
     CODE,
@@ -181,8 +181,8 @@ def kinds_key(program: Program) -> bytes | None:
     if (not used <= set(kinds) | {CODE_PUSH, CODE_POP, CODE_HINT} or not used & set(kinds)
             or not _known_flags(program, modified=True)):
         return None
-    modified = bool((program.data.view(np.int32)[:, CODE + 3] & FLAG_MODIFIED).any())
-    return repr((sorted((c, kinds[c].call()) for c in used if c in kinds), modified)).encode()
+    return repr((sorted((c, kinds[c].call()) for c in used if c in kinds),
+                 modifier_records.kinds_mask(program.modifiers))).encode()
 
 
 def kinds_source(program: Program) -> str:
@@ -307,19 +307,20 @@ class Specialiser:
             elif build:
                 # generated here: the worker then only compiles
                 code = kinds_source(program) if variant == KINDS else source(program)
-                modified = len(program.modifiers) > 1  # (the kinds pipeline keeps the modifiers' code only then)
+                # the kinds pipeline keeps the code of the modifier kinds the scene uses, and only theirs
+                mods = modifier_records.kinds_mask(program.modifiers)
                 data = data_bindings(program) if variant == KINDS else set()
-                entry = self.entries[variant, key] = _Entry(_builder.submit(self._build, code, variant, modified,
-                                                                            data))
+                entry = self.entries[variant, key] = _Entry(_builder.submit(self._build, code, variant, mods, data))
                 while len(self.entries) > CACHE:
                     self.entries.popitem(last=False)
         return entry
 
-    def _build(self, code: str, variant: str, modified: bool, data: set[int]) -> wgpu.GPUComputePipeline:
+    def _build(self, code: str, variant: str, mods: int, data: set[int]) -> wgpu.GPUComputePipeline:
         # wgpu-py 0.32's create_compute_pipeline_async creates the pipeline synchronously on wgpu-native,
         # so the worker thread is what keeps the compile off the frame
         module = self.device.create_shader_module(label=f"render-{variant}", code=code)
-        constants = {**self.interpreter, "MODIFIERS": float(modified)} if variant == KINDS else self.constants
+        constants = ({**self.interpreter, "MODIFIERS": float(mods != 0), "MOD_KINDS": float(mods)}
+                     if variant == KINDS else self.constants)
         pipeline = self.device.create_compute_pipeline(layout="auto", compute={
             "module": module, "entry_point": "render", "constants": constants})
         self._variants[id(pipeline)], self._data[id(pipeline)] = variant, data  # (before the warm-up draw)

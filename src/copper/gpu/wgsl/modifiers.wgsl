@@ -12,6 +12,15 @@
 
 const BIG: f32 = 1e18;   // "no bound": squared, still finite in f32
 
+// The modifier kinds a pipeline draws (bit `code` for each; copper.gpu.modifier_records.kinds_mask): the
+// kinds pipeline sets its scene's, and the compiler drops the others' code, which a driver that runs
+// every branch with lanes masked off (lavapipe) would otherwise run at every pass. All elsewhere.
+override MOD_KINDS: u32 = 0xffffffffu;
+
+fn drawn(code: u32) -> bool {
+    return (MOD_KINDS & (1u << code)) != 0u;
+}
+
 // What the way in leaves for the way out, one value a modifier (a twist's or bend's Lipschitz bound, a
 // repetition's bound of the copies it left out), and each repetition's number of copies at the point,
 // per open modified node (MAX_MODIFIERS from its level times MAX_MODIFIERS on).
@@ -183,9 +192,9 @@ fn mod_in(rec: u32, q_in: vec3f, state: u32, base: u32) -> vec3f {
         let code = u32(a.x);
         var val = BIG;
         var total = 1u;
-        if (code == MOD_ELONGATE) {
+        if (drawn(MOD_ELONGATE) && code == MOD_ELONGATE) {
             q = q - clamp(q, -a.yzw, a.yzw);
-        } else if (code == MOD_MIRROR) {
+        } else if (drawn(MOD_MIRROR) && code == MOD_MIRROR) {
             let mask = u32(a.y);
             if ((mask & 1u) != 0u) {
                 q.x = smooth_abs(q.x, a.z);
@@ -196,21 +205,21 @@ fn mod_in(rec: u32, q_in: vec3f, state: u32, base: u32) -> vec3f {
             if ((mask & 4u) != 0u) {
                 q.z = smooth_abs(q.z, a.z);
             }
-        } else if (code == MOD_TWIST) {
+        } else if (drawn(MOD_TWIST) && code == MOD_TWIST) {
             let axis = u32(a.z);
             let rho = length(across(q, axis));
             val = shear_norm(abs(a.y) * max(rho, a.w));
             q = turn(q, axis, -a.y * q[axis]);
-        } else if (code == MOD_BEND) {
+        } else if (drawn(MOD_BEND) && code == MOD_BEND) {
             let axis = u32(a.z);
             let rho = length(across(q, axis));
             val = 1.0 + abs(a.y) * max(rho, mod_word(rec, m, 1u).x);
             q = turn(q, axis, -a.y * q[u32(a.w)]);
-        } else if (code == MOD_REPEAT || code == MOD_POLAR) {
+        } else if ((drawn(MOD_REPEAT) && code == MOD_REPEAT) || (drawn(MOD_POLAR) && code == MOD_POLAR)) {
             let shift = u32(mod_word(rec, m, 3u).w);
             let offset = (state >> shift) & ((1u << COUNTER_BITS) - 1u);
             var c: Copies;
-            if (code == MOD_REPEAT) {
+            if (!drawn(MOD_POLAR) || code == MOD_REPEAT) {
                 c = grid_in(rec, m, q, offset);
             } else {
                 c = polar_in(rec, m, q, offset);
@@ -238,13 +247,13 @@ fn mod_out(rec: u32, d_in: f32, state: u32, base: u32) -> vec2f {
         let a = mod_word(rec, m, 0u);
         let code = u32(a.x);
         let val = way_vals[base + m];
-        if (code == MOD_ROUND) {
+        if (drawn(MOD_ROUND) && code == MOD_ROUND) {
             d = d - a.y;
-        } else if (code == MOD_SHELL) {
+        } else if (drawn(MOD_SHELL) && code == MOD_SHELL) {
             d = abs(d) - a.y;
-        } else if (code == MOD_TWIST || code == MOD_BEND) {
+        } else if ((drawn(MOD_TWIST) && code == MOD_TWIST) || (drawn(MOD_BEND) && code == MOD_BEND)) {
             d = d / val;
-        } else if (code == MOD_REPEAT || code == MOD_POLAR) {
+        } else if ((drawn(MOD_REPEAT) && code == MOD_REPEAT) || (drawn(MOD_POLAR) && code == MOD_POLAR)) {
             d = min(d, val);
             if (carry) {
                 let shift = u32(mod_word(rec, m, 3u).w);
