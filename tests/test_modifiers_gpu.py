@@ -11,7 +11,7 @@ from random_scenes import random_primitive, random_scene
 import copper
 from copper import X, Y, Z, sdf
 from copper.gpu import grid as world_grid
-from copper.gpu import specialise
+from copper.gpu import modifier_records, specialise
 from copper.gpu.device import device as default_device
 from copper.gpu.field import FieldEvaluator
 from copper.gpu.program import encode
@@ -233,6 +233,21 @@ def test_a_million_copies_render_and_export(tmp_path):
     assert np.all(whole.bounds[0] >= lo - 3) and np.all(whole.bounds[1] <= hi + 3)
     corner = copper.mesh(grid, 64, bounds=(*lo, *(lo + 5.5)))
     assert corner.is_watertight and len(corner.split(only_watertight=True)) == 216
+
+
+def test_the_kinds_pipeline_keys_on_the_modifier_kinds_it_compiles_in():
+    def program(*nodes):
+        return encode(Scene(copper.Group(children=list(nodes))), flat=True)
+
+    def key(*nodes):
+        return specialise.kinds_key(program(*nodes))
+    ball = copper.sphere(0.3)
+    both = program(ball.repeated(count=(3, 1, 3), spacing=(1, 0, 1)).rounded(0.1), ball.twisted(0.2))
+    codes = {name: sdf.modifiers.SPECS[name].code for name in ("repeat", "round", "twist")}
+    assert modifier_records.kinds_mask(both.modifiers) == sum(1 << c for c in codes.values())
+    assert modifier_records.kinds_mask(program(ball).modifiers) == 0
+    assert key(ball.rounded(0.1), ball.rounded(0.2).translated(1, 0, 0)) == key(ball.rounded(0.3))
+    assert key(ball.rounded(0.1)) != key(ball.twisted(0.1)) != key(ball)
 
 
 def test_the_kinds_pipeline_draws_modified_scenes_as_the_interpreter():
