@@ -245,7 +245,8 @@ def test_boxes_hold_the_surface_and_bound_the_field(kind):
 
 def test_grid_window_evaluates_only_near_copies():
     """A million copies cost what a few do: at a point the grid evaluates the copies whose box, grown by a
-    quarter spacing, holds it along each axis (and the nearest), at most 4 an axis."""
+    quarter spacing (or by half the clearance between neighbours, where that is at least an eighth),
+    holds it along each axis (and the nearest), at most 4 an axis."""
     m = Repeat((1000, 1000, 1), (1.0, 1.0, 0.0))
     q = np.random.default_rng(3).uniform(-500, 500, (4000, 3))
     zero = np.zeros(len(q), np.int64)
@@ -254,6 +255,8 @@ def test_grid_window_evaluates_only_near_copies():
         return twin.forward(m, (np.full(3, -half), np.full(3, half)), q, zero)[2]
 
     assert copies(0.2).max() == 1  # a quarter spacing clear of its neighbours: the nearest alone
+    assert copies(0.3).max() == 1  # a fifth: still the nearest alone, its neighbours' boxes at least that away
+    assert copies(0.36).max() == 1 and copies(0.38).max() == 4  # an eighth clear is the least for one copy
     near = copies(0.45)  # nearly touching: the neighbour too, within a quarter spacing of its box
     assert near.max() == 4 and 1.5 < near.mean() < 2.5
     assert copies(1.2).max() == 9  # overlapping its neighbours on both sides: 3 along x and y
@@ -261,6 +264,22 @@ def test_grid_window_evaluates_only_near_copies():
 
 
 # -- files ----------------------------------------------------------------------------------------------
+def test_copies_clear_of_each_other_are_evaluated_one_at_a_time_within_a_tight_bound():
+    """Spheres a fifth of a spacing clear of their neighbours (the benchmark's grid): the nearest copy
+    alone, and the bound of the others (their boxes' distance along one axis, the nearest boxes' along the
+    others) keeps the value within a factor 2 of the union of the copies placed by hand, never above it."""
+    ball = copper.sphere(0.3)
+    rep = ball.repeated(count=(6, 1, 6), spacing=(1.0, 0, 1.0))
+    brute = copper.group(*[ball.translated(i - 2.5, 0, j - 2.5) for i in range(6) for j in range(6)])
+    p = np.random.default_rng(5).uniform((-3.5, -0.6, -3.5), (3.5, 0.6, 3.5), (20000, 3))
+    box = (np.full(3, -0.3), np.full(3, 0.3))
+    assert twin.forward(rep.modifiers[0], box, p, np.zeros(len(p), np.int64))[2].max() == 1
+    d_rep, d_brute = sdf.distance(rep, p), sdf.distance(brute, p)
+    assert np.all(d_rep <= d_brute + 1e-9)
+    apart = d_brute > 0.01
+    assert np.min(d_rep[apart] / d_brute[apart]) > 0.5 and np.mean(d_rep[apart] / d_brute[apart]) > 0.93
+
+
 def test_modifiers_round_trip_through_files(tmp_path, rng):
     root = copper.group(copper.sphere(1).shell(0.1), copper.box(0.5).repeated(count=(3, 1, 2), spacing=(1, 0, 2)))
     root.modifiers = tuple(random_modifier(rng, kind) for kind in MODIFIER_KINDS)

@@ -106,5 +106,6 @@ def wgsl_definitions() -> dict[str, str]:
               f"const MOD_UNBOUNDED: u32 = {UNBOUNDED}u;",
               f"const MAX_MODIFIERS: u32 = {MAX_MODIFIERS}u;", f"const MAX_NESTED: i32 = {MAX_NESTED};",
               f"const COUNTER_BITS: u32 = {COUNTER_BITS}u;", f"const GRID_WINDOW: f32 = {twin.GRID_WINDOW}.0;",
-              f"const POLAR_WINDOW: f32 = {twin.POLAR_WINDOW}.0;", f"const MARGIN: f32 = {twin.MARGIN};"]
+              f"const POLAR_WINDOW: f32 = {twin.POLAR_WINDOW}.0;", f"const MARGIN: f32 = {twin.MARGIN};",
+              f"const MARGIN_MIN: f32 = {twin.MARGIN_MIN};"]
     return {"modifier_constants": "\n".join(lines)}

@@ -43,6 +43,7 @@ PLANE = {"x": (1, 2), "y": (2, 0), "z": (0, 1)}
 GRID_WINDOW = 4  # copies along one axis of a grid evaluated at a point, at most
 POLAR_WINDOW = 64  # copies around an axis evaluated at a point, at most
 MARGIN = 0.25  # a copy is evaluated from this far (in spacings, or in sectors) outside its box
+MARGIN_MIN = 0.125  # or from half the clearance between grid copies, where that is less but not below this
 AXIS_CLEAR = 0.02  # a polar copy nearer its axis than this (in its box's radii, through the margin) reaches it
 
 
@@ -148,6 +149,14 @@ def shear_norm(c):
     return 0.5 * (c + np.sqrt(c * c + 4.0))
 
 
+def grid_margin(spacing: float, lo: float, hi: float) -> float:
+    """How far outside its box (along one axis of a grid) a copy is evaluated: MARGIN spacings, or half
+    the clearance between neighbouring copies' boxes where that is less but at least MARGIN_MIN spacings
+    (so that copies that clear the margin are evaluated one at a time)."""
+    e, clear = MARGIN * spacing, 0.5 * (spacing - (hi - lo))
+    return min(e, clear) if clear >= MARGIN_MIN * spacing else e
+
+
 def _grid_windows(m, box_in: Box, q: np.ndarray):
     """Per point and axis, the first copy evaluated and how many: (first (N, 3), count (N, 3)), and the bound
     of the copies left out (N,)."""
@@ -158,15 +167,17 @@ def _grid_windows(m, box_in: Box, q: np.ndarray):
     first, span = np.zeros((n, 3), np.int64), np.ones((n, 3), np.int64)
     out_gap = np.full((n, 3), np.inf)  # how far the nearest copy left out lies, along each axis
     half = (count - 1) / 2.0
-    reach_lo, reach_hi = lo - half * spacing, hi + half * spacing  # the hull of the copies' boxes
-    hull_gap = np.maximum(np.maximum(reach_lo - q, q - reach_hi), 0.0)
+    centre, width = (lo + hi) / 2, (hi - lo) / 2
+    # along each axis, how far the nearest copy's box lies (the grid's hull where the axis has one copy)
+    near = np.maximum(np.maximum(lo - half * spacing - q, q - hi - half * spacing), 0.0)
     for a in range(3):
         c, s = int(count[a]), float(spacing[a])
         if c == 1:
             continue
         x = q[:, a]
-        e = MARGIN * s
-        nearest = np.clip(np.floor(x / s + half[a] + 0.5), 0, c - 1)
+        e = grid_margin(s, lo[a], hi[a])
+        nearest = np.clip(np.floor((x - centre[a]) / s + half[a] + 0.5), 0, c - 1)
+        near[:, a] = np.maximum(np.abs(x - (nearest - half[a]) * s - centre[a]) - width[a], 0.0)
         j_lo = np.ceil((x - hi[a] - e) / s + half[a])
         j_hi = np.floor((x - lo[a] + e) / s + half[a])
         w0 = np.maximum(np.minimum(j_lo, nearest), 0)
@@ -177,8 +188,8 @@ def _grid_windows(m, box_in: Box, q: np.ndarray):
         right = np.where(w1 <= c - 2, ((w1 + 1 - half[a]) * s + lo[a]) - x, np.inf)
         out_gap[:, a] = np.maximum(np.minimum(left, right), 0.0)
         first[:, a], span[:, a] = w0.astype(np.int64), (w1 - w0 + 1).astype(np.int64)
-    # a left-out copy differs along some axis a: out_gap there, and at least the hull's gap along the others
-    h2 = hull_gap * hull_gap
+    # a left-out copy differs along some axis a: out_gap there, and at least the nearest box's gap along the others
+    h2 = near * near
     bound = np.full(n, np.inf)
     for a in range(3):
         others = h2.sum(axis=1) - h2[:, a]

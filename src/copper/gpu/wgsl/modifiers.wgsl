@@ -82,16 +82,27 @@ struct Axis {
     first: f32,
     span: f32,
     gap: f32,
+    near: f32,
 }
 
-// One axis of a grid: the first copy evaluated, how many, and how far the nearest left out lies.
+// copper.sdf.modifiers.grid_margin: how far outside its box a copy is evaluated along an axis
+fn grid_margin(s: f32, lo: f32, hi: f32) -> f32 {
+    let e = MARGIN * s;
+    let clear = 0.5 * (s - (hi - lo));
+    return select(e, min(e, clear), clear >= MARGIN_MIN * s);
+}
+
+// One axis of a grid: the first copy evaluated, how many, how far the nearest left out lies, and how far
+// the nearest copy's box (the grid's hull, for one copy).
 fn grid_axis(c: f32, s: f32, x: f32, lo: f32, hi: f32) -> Axis {
     if (c <= 1.0) {
-        return Axis(0.0, 1.0, BIG);
+        return Axis(0.0, 1.0, BIG, max(max(lo - x, x - hi), 0.0));
     }
     let half = (c - 1.0) * 0.5;
-    let e = MARGIN * s;
-    let nearest = clamp(floor(x / s + half + 0.5), 0.0, c - 1.0);
+    let e = grid_margin(s, lo, hi);
+    let centre = 0.5 * (lo + hi);
+    let nearest = clamp(floor((x - centre) / s + half + 0.5), 0.0, c - 1.0);
+    let near = max(abs(x - (nearest - half) * s - centre) - 0.5 * (hi - lo), 0.0);
     let j_lo = ceil((x - hi - e) / s + half);
     let j_hi = floor((x - lo + e) / s + half);
     var w0 = max(min(j_lo, nearest), 0.0);
@@ -105,7 +116,7 @@ fn grid_axis(c: f32, s: f32, x: f32, lo: f32, hi: f32) -> Axis {
     if (w1 <= c - 2.0) {
         gap = min(gap, ((w1 + 1.0 - half) * s + lo) - x);
     }
-    return Axis(w0, w1 - w0 + 1.0, max(gap, 0.0));
+    return Axis(w0, w1 - w0 + 1.0, max(gap, 0.0), near);
 }
 
 fn grid_in(rec: u32, m: u32, q: vec3f, offset: u32) -> Copies {
@@ -120,8 +131,9 @@ fn grid_in(rec: u32, m: u32, q: vec3f, offset: u32) -> Copies {
     let first = vec3f(ax.first, ay.first, az.first);
     let span = vec3f(ax.span, ay.span, az.span);
     let out_gap = vec3f(ax.gap, ay.gap, az.gap);
-    let hull_gap = max(max(lo - half * spacing - q, q - hi - half * spacing), vec3f(0.0));
-    let h2 = hull_gap * hull_gap;
+    // a copy left out along one axis lies out_gap away along it, and at least `near` along the others
+    let near = vec3f(ax.near, ay.near, az.near);
+    let h2 = near * near;
     let g2 = out_gap * out_gap;
     let bound = sqrt(min(min(g2.x + h2.y + h2.z, h2.x + g2.y + h2.z), h2.x + h2.y + g2.z));
     let n = vec3u(span);
