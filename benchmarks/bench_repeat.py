@@ -1,5 +1,6 @@
 """A 1,000,000-copy grid (one node with a repetition modifier) against the mixed scene of 1000, in one renderer,
-interleaved; then the export of a 10000-copy grid (issue 12).
+interleaved; the primitives each evaluates per pixel (the counting build); then the export of a 10000-copy
+grid (issue 12).
 
     python benchmarks/bench_repeat.py [WIDTHxHEIGHT] [FRAMES]
 """
@@ -29,6 +30,9 @@ for name, scene in rows:
     t = time_frames(r.device, r.encode, frames)
     device = r.device.adapter.info["device"]
     print(f"{name:>20}: {t.median:8.2f} ms median ({t.method}) at {size[0]}x{size[1]}, {device}")
+counter = Renderer(r.device, count=True)
+for name, scene in rows[:2]:
+    print(f"{name:>20}: {counter.render(scene, size).depth.mean():8.2f} primitives evaluated per pixel")
 t0 = time.perf_counter()
 m = copper.mesh(copper.sphere(0.3).repeated(count=(100, 1, 100), spacing=(1.0, 0, 1.0)), resolution=512)
 took = time.perf_counter() - t0
