@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 
 import numpy as np
+import pytest
 
 import copper
 from copper.scene import Box, Group, Scene, Sphere
@@ -145,3 +146,50 @@ def test_validate_walks_the_tree_only_after_edits_of_its_shape(monkeypatch):
     a.id = 99
     s.validate()
     assert len(walks) == 2
+
+
+def test_add_and_remove_check_what_they_change_alone(monkeypatch):
+    """Scene.add and Scene.remove in a checked tree without modifiers check the added subtree against the
+    lookups (no walk of the tree), keep find and parent_of right, and refuse what a walk refuses."""
+    from copper.scene import model
+    from copper.scene.errors import SceneError
+    s = Scene(Group(children=[Sphere(1.0, position=(i, 0, 0)) for i in range(20)] + [Group(children=[Box(0.5)])]))
+    inner = s.root.children[-1]
+    assert s.count() == 22  # (the lookups: made by a walk once)
+    walks = []
+    real_levels = model.levels
+    monkeypatch.setattr(model, "levels", lambda root: walks.append(root) or real_levels(root))
+    taken = s.root.children[0].id
+    sub = Group(children=[Sphere(0.2, id=taken), Box(0.3)])  # an id the scene uses: numbered anew
+    s.add(sub, parent=inner)
+    b = s.add(Sphere(0.4))
+    assert walks == []
+    assert sub.children[0].id != taken and len({n.id for n in s.nodes()}) == s.count() == 26
+    assert s.find(sub.children[1].id) is sub.children[1] and s.parent_of(sub) is inner
+    assert s.parent_of(sub.children[0]) is sub and s.parent_of(b) is s.root
+    s.remove(sub)
+    s.remove(s.root.children[5])
+    assert walks == [] and s.count() == 22
+    assert s.find(sub.children[1].id) is None and s.parent_of(sub) is None
+    assert [s.find(n.id) for n in s.nodes()] == list(s.nodes())
+    # what the walk refuses is still refused: a node already in the tree, nesting too deep
+    with pytest.raises(SceneError, match="twice"):
+        s.add(b, parent=inner)
+    s.remove(inner.children[-1])
+    deep = g = Group()
+    for _ in range(model.MAX_DEPTH):
+        g.children.append(Group())
+        g = g.children[0]
+    with pytest.raises(SceneError, match="nested"):
+        s.add(deep)
+
+
+def test_add_walks_the_tree_where_it_has_modifiers(monkeypatch):
+    from copper.scene import model
+    s = Scene(Group(children=[Sphere(1.0).rounded(0.1), Sphere(0.5)]))
+    s.validate()
+    walks = []
+    real = model.check_tree
+    monkeypatch.setattr(model, "check_tree", lambda root: walks.append(1) or real(root))
+    s.add(Sphere(0.3))
+    assert walks == [1]

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import math
-from itertools import chain, repeat
-from operator import attrgetter
+from itertools import chain, compress, repeat
+from itertools import count as naturals
+from operator import attrgetter, is_
 from typing import Any, ClassVar
 
 import numpy as np
@@ -242,22 +243,90 @@ class Scene(f.Validated):
 
     # -- edits ----------------------------------------------------------------------------------------
     def add(self, node: Node, parent: Group | None = None, index: int | None = None) -> Node:
-        """Add ``node`` under ``parent`` (the root by default), giving it a fresh id if its id is taken."""
-        used = set(map(attrgetter("id"), chain.from_iterable(levels(self.root))))
-        for n in node.walk():
-            if n.id in used:  # a taken id: the scene numbers it anew when it joins
+        """Add ``node`` under ``parent`` (the root by default), giving it a fresh id if its id is taken.
+
+        In a checked scene without modifiers the checks of the new subtree are made on it alone, with the
+        lookups of :meth:`find` kept up to date, so an add costs the size of what is added, not of the
+        scene (else the tree is checked whole, as :meth:`validate` does)."""
+        group = parent or self.root
+        known = self._checked()
+        by_id = known[0] if known is not None else {
+            n.id: n for n in chain.from_iterable(levels(self.root))}
+        nodes = list(node.walk())
+        used: set[int] = set()
+        for n in nodes:
+            if n.id in by_id or n.id in used:  # a taken id: the scene numbers it anew when it joins
                 object.__setattr__(n, "_auto_id", True)
             used.add(n.id)
-        (parent or self.root).add(node, index)
-        self.validate()
+        group.add(node, index)
+        if known is None or not self._added(known, nodes, group):
+            self.validate()
         return node
 
     def remove(self, node: Node) -> None:
+        known = self._checked()
         parent = self.parent_of(node)
         if parent is None:
             raise SceneError(f"scene: node '{node.name}' (id {node.id}) is not in the scene")
-        index = next(i for i, c in enumerate(parent.children) if c is node)
+        index = next(compress(naturals(), map(is_, parent.children, repeat(node))))
         del parent.children[index]  # (one entry in an open undo journal, not a copy of the list)
+        if known is not None:  # taking a subtree out of a tree without modifiers keeps it valid
+            by_id, parents = known
+            for n in node.walk():
+                by_id.pop(n.id, None)
+                parents.pop(id(n), None)
+            self._stamp(by_id, parents)
+
+    def _checked(self) -> tuple[dict[int, Node], dict[int, Group]] | None:
+        """The lookups of a tree that passed :meth:`validate` at its current revision and holds no
+        modifiers (where an edit's checks may be made on what it changed alone), else None."""
+        try:
+            self.validate()
+        except SceneError:  # (the edit's own check names the fault)
+            return None
+        stamp = (self._tracker.revision, id(self.root))
+        if self.__dict__.get("_plain") != stamp:
+            return None
+        by_id, parents = self._lookup()
+        return by_id, parents
+
+    def _added(self, known, nodes: list[Node], group: Group) -> bool:
+        """The checks of :func:`check_tree` for ``nodes`` (a subtree just put into ``group``) against the
+        rest of the tree, with the lookups brought up to date; False where only the whole walk will do
+        (``group`` outside the tree, modifiers, or a fault, which the walk then names)."""
+        by_id, parents = known
+        depth, g = 0, group  # the group's level (the root's is 0)
+        while g is not self.root:
+            g = parents.get(id(g))
+            if g is None:
+                return False
+            depth += 1
+        level = {id(nodes[0]): depth + 1}
+        for n in nodes:
+            if isinstance(n, Group):
+                if level[id(n)] >= MAX_DEPTH:
+                    return False
+                level.update(zip(map(id, n.children), repeat(level[id(n)] + 1)))
+        if (len(parents) + 1 + len(nodes) > MAX_NODES or any(map(attrgetter("modifiers"), nodes))
+                or len(set(map(id, nodes))) < len(nodes) or any(id(n) in parents or n is self.root for n in nodes)):
+            return False
+        ids = [n.id for n in nodes]
+        if len(set(ids)) < len(ids) or any(i in by_id for i in ids):
+            return False
+        by_id.update(zip(ids, nodes))
+        parents[id(nodes[0])] = group
+        for n in nodes:
+            if isinstance(n, Group):
+                parents.update(zip(map(id, n.children), repeat(n)))
+        self._stamp(by_id, parents)
+        return True
+
+    def _stamp(self, by_id: dict[int, Node], parents: dict[int, Group]) -> None:
+        """Mark the tree checked, without modifiers, with these lookups, at its current revision."""
+        stamp = (self._tracker.revision, id(self.root))
+        object.__setattr__(self, "_lookups", (stamp, by_id, parents, self.root))
+        object.__setattr__(self, "_validated", stamp)
+        object.__setattr__(self, "_plain", stamp)
 
     # -- checks ---------------------------------------------------------------------------------------
     def validate(self) -> Scene:
@@ -271,10 +340,13 @@ class Scene(f.Validated):
         if last == stamp:
             return self
         if last is not None and last[1] == stamp[1] and _fields_only(self._tracker.changes_since(last[0])):
+            if self.__dict__.get("_plain") == last:  # (no edit of a node's modifiers since)
+                object.__setattr__(self, "_plain", stamp)
             object.__setattr__(self, "_validated", stamp)
             return self
-        check_tree(self.root)
+        plain = check_tree(self.root)
         object.__setattr__(self, "_validated", stamp)
+        object.__setattr__(self, "_plain", stamp if plain else None)
         return self
 
     def __eq__(self, other: object) -> bool:
@@ -304,10 +376,10 @@ def levels(root: Node) -> list[list]:
     return out
 
 
-def check_tree(root: Node) -> None:
+def check_tree(root: Node) -> bool:
     """The checks of :meth:`Scene.validate` on the tree below ``root``: unique ids, no node twice, the
     nesting depth (MAX_DEPTH; a primitive with modifiers counts as a level, as a group does) and of
-    modified nodes (MAX_NESTED), and the node count (MAX_NODES).
+    modified nodes (MAX_NESTED), and the node count (MAX_NODES). True where no node has modifiers.
 
     A level at a time, in a few passes of C code each (it runs after every add or delete in a scene of
     up to MAX_NODES); where that finds a fault, or a node has modifiers, the walk below checks node by
@@ -318,8 +390,9 @@ def check_tree(root: Node) -> None:
     if (len(nodes) <= MAX_NODES and not deepest and all(map(Node.__instancecheck__, nodes))
             and len(set(map(id, nodes))) == len(nodes) and len(set(map(attrgetter("id"), nodes))) == len(nodes)
             and not any(map(attrgetter("modifiers"), nodes))):
-        return
+        return True
     _walk_checks(root)
+    return False
 
 
 def _reach(node: Node, own: bool = True) -> str:
