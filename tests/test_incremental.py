@@ -72,6 +72,10 @@ def _check(buffers: SceneBuffers, scene, selected, device) -> None:
     for name, array in vars(fresh).items():  # (the patched tree's arrays too, for the next patch)
         if isinstance(array, np.ndarray):
             assert getattr(tree, name).tobytes() == array.tobytes(), name
+    # (what the patcher keeps between patches: the typical size, the root's children)
+    assert world_grid.typical_size(buffers.program) == world_grid.typical_size(full)
+    kept = getattr(tree, "_root_ids", None)
+    assert kept is None or kept.tolist() == [id(n) for n in tree.nodes[1:1 + tree.count[0]]]
     for name in ("start", "end", "parent", "group", "lo", "hi", "op", "k", "node"):
         assert getattr(buffers.program.items, name).tobytes() == getattr(full.items, name).tobytes(), name
     assert buffers.cells.words.tobytes() == cells.words.tobytes()

@@ -36,6 +36,8 @@ closed in the grid).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import compress
+from operator import attrgetter
 
 import numpy as np
 
@@ -47,6 +49,7 @@ from .program import (
     CODE_POP,
     CODE_PUSH,
     JUMP_SHIFT,
+    MISC,
     OP_CODES,
     Program,
     _fill,
@@ -83,8 +86,8 @@ def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, se
     tree = program.tree
     if tree is None or program.items is None or program.items.node is None:
         return None
-    program.__dict__.pop("_typical_size", None)  # (grid.typical_size: the patch may change it)
     if any(names & STRUCTURE for _, names in changes):
+        program.__dict__.pop("_typical_size", None)  # (grid.typical_size: a splice changes it)
         if tree.modified.any():  # a splice would move the rows that modified nodes' POPs jump back to
             return None
         done = _splice_root(program, cells, changes, selected, use_grid, exact_within)
@@ -99,13 +102,13 @@ def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, se
         return program, cells, Patch(spliced.rows + more.rows, words, spliced.spliced)
     if not changes and not set(selected) ^ set(selected_before):
         return program, cells, Patch([], [])
-    index = _index(program)
+    find = _finder(program, changes)
     reached: set[int] = set()  # tree indices whose own fields changed
     moved: list[int] = []  # tree indices whose transform changed
     for node, names in changes:
         if names & STRUCTURE:
             return None
-        i = index.get(id(node))
+        i = find(node)
         if i is None or names <= IGNORED:
             continue  # not drawn (hidden, or not in this tree)
         # (a primitive's sizes, and what else its instruction reads: a profile solid's profile, whose new
@@ -175,9 +178,13 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
         return None
     n0 = int(tree.count[0])
     old = tree.nodes[1:1 + n0]
-    new = [c for c in root.children if c.visible]
-    old_ids = np.fromiter(map(id, old), np.int64, len(old))
+    kids = root.children
+    new = list(compress(kids, map(attrgetter("visible"), kids)))
+    old_ids = getattr(tree, "_root_ids", None)  # (kept across splices)
+    if old_ids is None or len(old_ids) != n0:
+        old_ids = np.fromiter(map(id, old), np.int64, len(old))
     new_ids = np.fromiter(map(id, new), np.int64, len(new))
+    tree._root_ids = new_ids
     m = min(len(old), len(new))
     differ = np.flatnonzero(old_ids[:m] != new_ids[:m])
     a = int(differ[0]) if len(differ) else m  # the common head ...
@@ -222,7 +229,7 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
         tree.__dict__.pop(cache, None)
     n = len(tree.nodes)
     for name, array in list(vars(tree).items()):  # the arrays by tree index (prims: by primitive)
-        if isinstance(array, np.ndarray) and len(array) == n and name != "prims":
+        if isinstance(array, np.ndarray) and len(array) == n and name not in ("prims", "_root_ids"):
             setattr(tree, name, _spliced(array, at, r, np.zeros((n_new,) + array.shape[1:], array.dtype)))
     tree.nodes[at:at + r] = inserted
     shift = lambda v: np.where(v >= at + r, v + delta, v)  # noqa: E731 (old tree indices to new)
@@ -324,12 +331,32 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     return cells, Patch(splice.rows, words, splice.spliced), rest
 
 
+FEW = 16  # edits of at most this many nodes find them by their ids, without indexing the whole tree
+
+
+def _finder(program: Program, changes):
+    """A function from a node to its tree index (None where it is not drawn) for the nodes of
+    ``changes``: the index of every node by ``id()`` where there are many or an id changed (or it is
+    made already), else a search of the tree's ids for each (a pass over an array, not a dict of all)."""
+    tree = program.tree
+    if getattr(tree, "_index", None) is not None or len(changes) > FEW or any("id" in n for _, n in changes):
+        index = _index(program)
+        return lambda node: index.get(id(node))
+
+    def find(node):
+        for i in np.flatnonzero(tree.ids == node.id).tolist():
+            if tree.nodes[i] is node:
+                return i
+        return None
+    return find
+
+
 def _index(program: Program) -> dict[int, int]:
     """Tree index by ``id()`` of each node of the encoded tree (the tree holds them, so ids stay theirs)."""
     tree = program.tree
     found = getattr(tree, "_index", None)
     if found is None:
-        found = {id(n): i for i, n in enumerate(tree.nodes)}
+        found = dict(zip(map(id, tree.nodes), range(len(tree.nodes))))
         tree._index = found
     return found
 
@@ -508,6 +535,9 @@ def _rewrite(program: Program, changed: np.ndarray, selected) -> np.ndarray:
     fresh = _fill(tree, owner, code, tree.op[owner], tree.k[owner], tree.lo[owner], tree.hi[owner],
                   push, after, selected)
     assert not len(rows) or (code[len(starts):] == CODE_POP).all()
+    sizes = slice(MISC + 1, MISC + 4)  # (what grid.typical_size reads: kept where a move leaves it)
+    if not np.array_equal(program.data[rows, sizes], fresh.data[:, sizes]):
+        program.__dict__.pop("_typical_size", None)
     program.data[rows] = fresh.data
     program.bounds, program.unbounded = fresh.bounds, fresh.unbounded
     return rows
