@@ -134,9 +134,18 @@ def test_a_drag_in_a_large_scene_is_patched_bit_for_bit():
         _check(buffers, scene, {node.id}, device)
 
 
-def test_adds_and_deletes_at_the_top_are_spliced_bit_for_bit():
+def test_adds_and_deletes_at_the_top_are_spliced_bit_for_bit(monkeypatch):
+    from copper.gpu import incremental
     rng = np.random.default_rng(11)
     device = default_device()
+    whole_folds = []  # the root's box folded over all its children (else from the hull kept of them)
+    fold = incremental._fold
+
+    def counted(tree, g):
+        if g == 0:
+            whole_folds.append(g)
+        fold(tree, g)
+    monkeypatch.setattr(incremental, "_fold", counted)
     for kind in ("mixed", "clustered"):
         scene = scenes.build(kind, 1200, True, (320, 180))
         lo, hi = encode(scene, flat=True).bounds
@@ -165,6 +174,8 @@ def test_adds_and_deletes_at_the_top_are_spliced_bit_for_bit():
             _check(buffers, scene, selected, device)
         assert how == ["patched"] * 9, how
         assert grids.count("patched") >= 3, grids  # (else the count of primitives changed the grid's cells)
+        if kind == "mixed":  # (the clustered scene's root holds 60 clusters: folded whole, at no cost)
+            assert len(whole_folds) == 1, whole_folds  # (the first patch after the build keeps the hull)
 
 
 def test_a_plane_put_in_and_taken_out_at_the_top_matches_a_full_rebuild():

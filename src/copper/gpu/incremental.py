@@ -225,6 +225,7 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
 
     # the tree: new rows at ``at``, every index past the removed ones moved by delta
     fresh = np.arange(at, at + n_new)
+    gone_boxes = [(tree.lo[i].copy(), tree.hi[i].copy(), float(tree.k[i]), int(tree.op[i])) for i in range(at, at + r)]
     for cache in ("_index", "_item_of"):
         tree.__dict__.pop(cache, None)
     n = len(tree.nodes)
@@ -242,11 +243,12 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     tree.code[fresh] = _kind_codes(inserted)
     tree.prims = np.flatnonzero(~tree.group)
     hulls = getattr(tree, "_hulls", {})
-    hulls.pop(0, None)
+    root_hull = hulls.pop(0, None)
     tree._hulls = {int(shift(np.int64(g))): (*h[:5], int(shift(np.int64(h[5]))), h[6]) for g, h in hulls.items()}
     if n_new:
         _refresh(tree, fresh.tolist(), fresh.tolist())
-    _fold(tree, 0)
+    if root_hull is None or not _fold_spliced(tree, root_hull, at, r, gone_boxes, fresh):
+        _fold(tree, 0)
 
     # the instructions and the items
     ints = program.data.view(np.int32)
@@ -445,9 +447,9 @@ def _refold(tree, own: list[int], before: dict[int, tuple]) -> set[int]:
             p = q
     for g in sorted(todo, key=lambda g: -tree.depth[g]):
         before.setdefault(g, (tree.lo[g].copy(), tree.hi[g].copy(), float(tree.k[g]), int(tree.op[g])))
-        if tree.count[g]:
-            kids = set(moved_kids.get(g, ()))
-            if not (len(kids) == 1 and _fold_one(tree, g, kids.pop(), before)):
+        if tree.count[g]:  # (a few children changed: from the kept hull, one after another)
+            kids = sorted(set(moved_kids.get(g, ())))
+            if not (0 < len(kids) <= FEW and all(_fold_one(tree, g, c, before) for c in kids)):
                 _fold(tree, g)
     return todo
 
@@ -482,6 +484,40 @@ def _fold_one(tree, g: int, c: int, before: dict[int, tuple]) -> bool:
     tree._hulls[g] = (glo, ghi, at_lo, at_hi, grow, first_used, cuts)
     tree.lo[g], tree.hi[g] = glo - grow, ghi + grow
     _empties(tree, np.array([g]))
+    return True
+
+
+def _fold_spliced(tree, hull: tuple, at: int, r: int, gone: list[tuple], fresh: np.ndarray) -> bool:
+    """Refold the root from its kept ``hull`` after the splice of ``r`` children at tree index ``at``
+    (their old (lo, hi, k, op): ``gone``) and of the children ``fresh``, as _fold_one does for one child's
+    change, where that is exact: no intersection among its children (so no child's box restarts the
+    fold; none is spliced), and neither the first used child nor what alone bounded a face or set the
+    growth taken out, nor a used child put before the first; False where the whole fold is needed."""
+    glo, ghi, at_lo, at_hi, grow, first_used, cuts = hull
+    union = OP_CODES["union"]
+    if cuts or at <= first_used < at + r or tree.count[0] <= WIDE:
+        return False
+    at_lo, at_hi = at_lo.copy(), at_hi.copy()  # how many used children lie on each face of the hull
+    for lo0, hi0, k0, op0 in gone:
+        if op0 == union and (lo0 <= hi0).all():
+            at_lo -= lo0 == glo
+            at_hi -= hi0 == ghi
+            if (at_lo < 1).any() or (at_hi < 1).any() or 0.0 < grow <= k0 + 0.0:
+                return False
+    if first_used >= at + r:
+        first_used += len(fresh) - r
+    used = fresh[(tree.op[fresh] == union) & ~tree.is_empty[fresh]]
+    if len(used) and used[0] < first_used:
+        return False
+    for c in used.tolist():
+        lo1, hi1 = tree.lo[c], tree.hi[c]
+        at_lo = np.where(lo1 < glo, 1, at_lo + (lo1 == glo))
+        at_hi = np.where(hi1 > ghi, 1, at_hi + (hi1 == ghi))
+        glo, ghi = np.minimum(glo, lo1), np.maximum(ghi, hi1)
+        grow = max(grow, float(tree.k[c]) + 0.0)
+    tree._hulls[0] = (glo, ghi, at_lo, at_hi, grow, first_used, cuts)
+    tree.lo[0], tree.hi[0] = glo - grow, ghi + grow
+    _empties(tree, np.array([0]))
     return True
 
 
