@@ -220,3 +220,35 @@ def test_structural_edits_rebuild():
     assert buffers.last_update in ("patched", "cached")
     buffers.update(scene)
     assert buffers.last_update == "cached"
+
+
+def test_a_box_of_cells_with_new_run_counts_is_spliced_into_the_words_in_place():
+    """incremental._splice against the words packed again cell by cell, for boxes of cells whose runs grow,
+    shrink or both; the words keep their buffer once it has room."""
+    from copper.gpu import incremental
+    rng = np.random.default_rng(3)
+    program = encode(scenes.build("mixed", 300, True, (320, 180)), flat=True)
+    cells = world_grid.build(program)
+    plan, dims = cells.plan, cells.plan.dims
+    n_cells = int(np.prod(dims))
+    buffers = set()
+    for trial in range(8):
+        head = cells.words[:4 * n_cells].reshape(n_cells, 4).astype(np.int64)
+        runs = cells.words[4 * n_cells:].reshape(-1, 2).copy()  # (the splice moves them in place)
+        old = [runs[head[c, 0]:head[c, 0] + head[c, 1]] for c in range(n_cells)]
+        w0 = rng.integers(0, dims)
+        wdims = np.minimum(rng.integers(1, 4, 3), dims - w0)
+        counts = rng.integers(0, 5, int(np.prod(wdims))) * (trial % 3 != 0)  # (every third: all emptied)
+        table = rng.integers(0, program.count, (int(counts.sum()), 2)).astype(np.uint32)
+        box = np.stack(np.meshgrid(*(np.arange(a, a + w) for a, w in zip(w0, wdims)), indexing="ij"), -1).reshape(-1, 3)
+        new = dict(zip(np.ravel_multi_index(box.T, tuple(dims)).tolist(), np.split(table, np.cumsum(counts)[:-1])))
+        lists = [new.get(c, old[c]) for c in range(n_cells)]
+        got = incremental._splice(cells, w0, wdims, counts, table)
+        buffers.add(cells.words.base.ctypes.data if cells.words.base is not None else None)
+        n = np.array([len(x) for x in lists])
+        want_head = np.stack([np.cumsum(n) - n, n, world_grid.clearance(plan, n > 0).view(np.uint32),
+                              np.zeros_like(n)], axis=1).astype(np.uint32)
+        want = np.concatenate([want_head.ravel(), np.concatenate(lists).ravel().astype(np.uint32)])
+        assert cells.words.tobytes() == want.tobytes(), trial
+        assert got and all(0 <= a <= b <= len(want) for a, b in got)
+    assert len(buffers) <= 3, buffers  # (grown with room: not a new buffer at every splice)

@@ -35,6 +35,7 @@ closed in the grid).
 
 from __future__ import annotations
 
+import ctypes
 from dataclasses import dataclass
 from itertools import compress
 from operator import attrgetter
@@ -653,30 +654,59 @@ def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.nda
                     words[lo:lo + len(new)] = new
                     changed.append((lo, lo + len(new)))
         return changed
+    # the rows' runs change in number: the runs between and after them move (in place, where the words'
+    # buffer has room; runs are two words) and the header's first runs follow
     all_counts = head[:, 1].astype(np.int64)
     all_counts[box_cells] = counts
-    old_table = words[table_at:].reshape(-1, 2)
-    row_end = row_first + nz
-    ends = np.concatenate([starts, [len(old_table)]])
+    n_runs = (len(words) - table_at) // 2
+    ends = np.concatenate([starts, [n_runs]])
+    begin, end = ends[row_first], ends[row_first + nz]  # each row's old runs
     per_row = counts.reshape(-1, nz).sum(axis=1)
     at = np.concatenate([[0], np.cumsum(per_row)])
-    pieces, prev = [], 0
-    for r in range(len(row_first)):
-        pieces.append(old_table[prev:ends[row_first[r]]])
-        pieces.append(table[at[r]:at[r + 1]])
-        prev = ends[row_end[r]]
-    pieces.append(old_table[prev:])
-    new_table = np.concatenate(pieces)
+    shift = np.cumsum(per_row - (end - begin))  # how far the runs after each row move
+    kept = clear = head[:, 2]  # (kept where the cells listed stay)
     listed = all_counts > 0
-    clear = head[:, 2].copy()
     if not np.array_equal(listed, old_listed):
-        clear = world_grid.clearance(plan, listed).view(np.uint32)
-    fresh = np.empty(table_at + 2 * len(new_table), np.uint32)
-    new_head = fresh[:table_at].reshape(n_cells, 4)
-    new_head[:, 0] = np.cumsum(all_counts) - all_counts
-    new_head[:, 1], new_head[:, 2], new_head[:, 3] = all_counts, clear, 0
-    fresh[table_at:] = new_table.ravel()
+        fresh = world_grid.clearance(plan, listed).view(np.uint32)
+        clear = kept if np.array_equal(fresh, kept) else fresh
     first_cell = int(row_first[0])
-    first_word = 4 * first_cell if np.array_equal(clear, head[:, 2]) else 0
-    cells.words = fresh
-    return [(first_word, table_at), (table_at + 2 * int(starts[first_cell]), len(fresh))]
+    first_word = 4 * first_cell if clear is kept else 0
+    length = table_at + 2 * (n_runs + int(shift[-1]))
+    out = _room(words, length)
+    seg_end = np.concatenate([begin[1:], [n_runs]])  # the runs between row r and the next: end[r]..seg_end[r]
+    moves = [(int(end[r]), int(seg_end[r]), int(shift[r])) for r in range(len(row_first))]
+    # (runs moved right go last first, those moved left first first: none overwrites one still to move)
+    for a, b, d in [m for m in reversed(moves) if m[2] > 0] + [m for m in moves if m[2] < 0]:
+        if b > a:
+            _move(out, table_at + 2 * a, table_at + 2 * (a + d), 2 * (b - a))
+    for r in range(len(row_first)):
+        if per_row[r]:
+            lo = table_at + 2 * (int(begin[r]) + (int(shift[r - 1]) if r else 0))
+            out[lo:lo + 2 * int(per_row[r])] = table[at[r]:at[r + 1]].ravel()
+    new_head = out[:table_at].reshape(n_cells, 4)
+    new_head[:, 0] = np.cumsum(all_counts) - all_counts
+    new_head[:, 1], new_head[:, 2] = all_counts, clear
+    cells.words = out
+    return [(first_word, table_at), (table_at + 2 * int(starts[first_cell]), len(out))]
+
+
+ROOM = 1.25  # a grid's words keep this much room to grow in place, once a splice has moved them
+
+
+def _room(words: np.ndarray, length: int) -> np.ndarray:
+    """``words`` as an array of ``length`` words (its first ones kept) in the same buffer where that
+    buffer is long enough (``words`` a view of it), else in a new one with room to grow."""
+    base = words.base
+    if (isinstance(base, np.ndarray) and base.ndim == 1 and base.dtype == words.dtype and len(base) >= length
+            and base.ctypes.data == words.ctypes.data):
+        return base[:length]
+    grown = np.empty(int(max(length, len(words)) * ROOM) + 1024, words.dtype)
+    grown[:len(words)] = words
+    return grown[:length]
+
+
+def _move(words: np.ndarray, src: int, dst: int, count: int) -> None:
+    """Move ``count`` words of ``words`` from ``src`` to ``dst`` (they may overlap) in one pass."""
+    assert 0 <= src and 0 <= dst and src + count <= len(words.base if words.base is not None else words)
+    assert dst + count <= len(words.base if words.base is not None else words)
+    ctypes.memmove(words.ctypes.data + 4 * dst, words.ctypes.data + 4 * src, 4 * count)
