@@ -74,8 +74,8 @@ def _check(buffers: SceneBuffers, scene, selected, device) -> None:
             assert getattr(tree, name).tobytes() == array.tobytes(), name
     # (what the patcher keeps between patches: the typical size, the root's children)
     assert world_grid.typical_size(buffers.program) == world_grid.typical_size(full)
-    kept = getattr(tree, "_root_ids", None)
-    assert kept is None or kept.tolist() == [id(n) for n in tree.nodes[1:1 + tree.count[0]]]
+    assert getattr(tree, "_all_shown", all(c.visible for c in scene.root.children)) == all(
+        c.visible for c in scene.root.children)
     for name in ("start", "end", "parent", "group", "lo", "hi", "op", "k", "node"):
         assert getattr(buffers.program.items, name).tobytes() == getattr(full.items, name).tobytes(), name
     assert buffers.cells.words.tobytes() == cells.words.tobytes()
@@ -175,7 +175,7 @@ def test_adds_and_deletes_at_the_top_are_spliced_bit_for_bit(monkeypatch):
         assert how == ["patched"] * 9, how
         assert grids.count("patched") >= 3, grids  # (else the count of primitives changed the grid's cells)
         if kind == "mixed":  # (the clustered scene's root holds 60 clusters: folded whole, at no cost)
-            assert len(whole_folds) == 1, whole_folds  # (the first patch after the build keeps the hull)
+            assert len(whole_folds) == 1, whole_folds  # (the full build's, which keeps the hull)
 
 
 def test_a_plane_put_in_and_taken_out_at_the_top_matches_a_full_rebuild():

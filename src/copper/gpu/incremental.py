@@ -36,9 +36,11 @@ closed in the grid).
 from __future__ import annotations
 
 import ctypes
+import weakref
 from dataclasses import dataclass
-from itertools import compress
-from operator import attrgetter
+from itertools import compress, islice
+from itertools import count as naturals
+from operator import attrgetter, is_not
 
 import numpy as np
 
@@ -160,12 +162,34 @@ def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, se
     return program, cells, Patch(ranges, words)
 
 
+def prepare(program: Program) -> None:
+    """Make after a full build what the first patch would otherwise make over the whole scene: the
+    root's kept hull (refolds by a few children) and the sorted half-extents (the typical size after a
+    splice). A fraction of the build's own cost."""
+    tree = program.tree
+    if tree is None or program.items is None or program.items.node is None or not len(tree.nodes):
+        return
+    if tree.group[0] and tree.count[0] > WIDE:
+        _fold(tree, 0)  # (the same box: it keeps the hull)
+    tree._halves = np.sort(_halves(program.data))
+
+
 MAX_SPLICE = 64  # the most primitives put in or taken out at one place of the root's list that are spliced
 
 
 def _spliced(array: np.ndarray, at: int, removed: int, rows: np.ndarray) -> np.ndarray:
-    """``array`` with ``removed`` rows from ``at`` replaced by ``rows``."""
-    return np.concatenate([array[:at], rows.astype(array.dtype, copy=False), array[at + removed:]])
+    """``array`` with ``removed`` rows from ``at`` replaced by ``rows``: in the buffer it is a view of
+    where that has room (the rows after the place move, the rows before stay), else in a new buffer with
+    room to grow (``ROOM``), so that a splice near the end of a long array costs what it moves."""
+    n = len(array)
+    length = n - removed + len(rows)
+    out = _room(array, length)
+    row = out.itemsize * int(np.prod(out.shape[1:], dtype=np.int64))
+    tail = n - at - removed
+    if tail and len(rows) != removed:
+        ctypes.memmove(out.ctypes.data + row * (at + len(rows)), out.ctypes.data + row * (at + removed), row * tail)
+    out[at:at + len(rows)] = rows
+    return out
 
 
 def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, use_grid: bool,
@@ -180,18 +204,19 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     n0 = int(tree.count[0])
     old = tree.nodes[1:1 + n0]
     kids = root.children
-    new = list(compress(kids, map(attrgetter("visible"), kids)))
-    old_ids = getattr(tree, "_root_ids", None)  # (kept across splices)
-    if old_ids is None or len(old_ids) != n0:
-        old_ids = np.fromiter(map(id, old), np.int64, len(old))
-    new_ids = np.fromiter(map(id, new), np.int64, len(new))
-    tree._root_ids = new_ids
+    shown = any("visible" in names for _, names in changes)
+    if getattr(tree, "_all_shown", False) and not shown:
+        new = kids  # (every child of the root drawn, and still: compared as objects, in C passes)
+    else:
+        new = list(compress(kids, map(attrgetter("visible"), kids)))
+        tree._all_shown = len(new) == len(kids)
     m = min(len(old), len(new))
-    differ = np.flatnonzero(old_ids[:m] != new_ids[:m])
-    a = int(differ[0]) if len(differ) else m  # the common head ...
-    differ = np.flatnonzero(old_ids[::-1][:m - a] != new_ids[::-1][:m - a])
-    b = int(differ[0]) if len(differ) else m - a  # ... and tail
-    removed, inserted = old[a:len(old) - b], new[a:len(new) - b]
+    a = next(compress(naturals(), map(is_not, new, old)), m)  # the common head ...
+    b = next(compress(naturals(), map(is_not, islice(reversed(new), m - a), islice(reversed(old), m - a))), m - a)
+    removed, inserted = old[a:len(old) - b], new[a:len(new) - b]  # ... and tail
+    if new is kids and not all(c.visible for c in inserted):  # (a hidden child put in: not drawn)
+        tree._all_shown = False
+        return _splice_root(program, cells, changes, selected, use_grid, exact_within)
     r, n_new = len(removed), len(inserted)
     gone = set(map(id, removed))
     came = set(map(id, inserted))
@@ -231,7 +256,7 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
         tree.__dict__.pop(cache, None)
     n = len(tree.nodes)
     for name, array in list(vars(tree).items()):  # the arrays by tree index (prims: by primitive)
-        if isinstance(array, np.ndarray) and len(array) == n and name not in ("prims", "_root_ids"):
+        if isinstance(array, np.ndarray) and len(array) == n and name != "prims":
             setattr(tree, name, _spliced(array, at, r, np.zeros((n_new,) + array.shape[1:], array.dtype)))
     tree.nodes[at:at + r] = inserted
     shift = lambda v: np.where(v >= at + r, v + delta, v)  # noqa: E731 (old tree indices to new)
@@ -258,7 +283,9 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     none = np.zeros(0, np.int64)
     rows = _fill(tree, fresh, tree.code[fresh], tree.op[fresh], tree.k[fresh], tree.lo[fresh], tree.hi[fresh],
                  none, none, selected)
+    halves_out = _halves(program.data[s0:s0 + r])
     program.data = _spliced(program.data, s0, r, rows.data)
+    _typical_spliced(program, halves_out, _halves(rows.data))
     program.nodes[s0:s0 + r] = inserted
     program.bounds, program.unbounded = rows.bounds, rows.unbounded
     starts = np.arange(s0, s0 + n_new)
@@ -575,9 +602,42 @@ def _rewrite(program: Program, changed: np.ndarray, selected) -> np.ndarray:
     sizes = slice(MISC + 1, MISC + 4)  # (what grid.typical_size reads: kept where a move leaves it)
     if not np.array_equal(program.data[rows, sizes], fresh.data[:, sizes]):
         program.__dict__.pop("_typical_size", None)
+        program.tree.__dict__.pop("_halves", None)
     program.data[rows] = fresh.data
     program.bounds, program.unbounded = fresh.bounds, fresh.unbounded
     return rows
+
+
+def _halves(data: np.ndarray) -> np.ndarray:
+    """The primitives' largest box half-extents among instructions ``data`` (finite ones), as
+    grid.typical_size reads them."""
+    prim = data.view(np.int32)[:, CODE] < CODE_PUSH
+    half = data[prim, MISC + 1:MISC + 4].max(axis=1)
+    return half[np.isfinite(half)]
+
+
+def _typical_spliced(program: Program, out: np.ndarray, put: np.ndarray) -> None:
+    """grid.typical_size of ``program`` after a splice took primitives of half-extents ``out`` out and put
+    ``put`` in, from the sorted half-extents kept on the tree (made once), so that it costs the splice."""
+    tree = program.tree
+    halves = tree.__dict__.get("_halves")
+    if halves is None:
+        halves = np.sort(_halves(program.data))
+    else:
+        for v in out.tolist():
+            i = int(np.searchsorted(halves, v))
+            if i == len(halves) or halves[i] != v:  # (not found: grid.typical_size reads them all)
+                program.__dict__.pop("_typical_size", None)
+                tree.__dict__.pop("_halves", None)
+                return
+            halves = np.delete(halves, i)
+        put = np.sort(put)
+        halves = np.insert(halves, np.searchsorted(halves, put), put)
+    tree._halves = halves
+    mid = len(halves) // 2
+    # (the median as np.median takes it, of the middle one or two)
+    program.__dict__["_typical_size"] = float(np.median(halves[mid - 1 + len(halves) % 2:mid + 1])) if len(
+        halves) else 1.0
 
 
 def _ranges(rows: np.ndarray) -> list[tuple[int, int]]:
@@ -690,18 +750,20 @@ def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.nda
     return [(first_word, table_at), (table_at + 2 * int(starts[first_cell]), len(out))]
 
 
-ROOM = 1.25  # a grid's words keep this much room to grow in place, once a splice has moved them
+ROOM = 1.25  # arrays that a splice moved keep this much room to grow in place
+_ROOMY: weakref.WeakValueDictionary = weakref.WeakValueDictionary()  # the buffers with room, by address
 
 
-def _room(words: np.ndarray, length: int) -> np.ndarray:
-    """``words`` as an array of ``length`` words (its first ones kept) in the same buffer where that
-    buffer is long enough (``words`` a view of it), else in a new one with room to grow."""
-    base = words.base
-    if (isinstance(base, np.ndarray) and base.ndim == 1 and base.dtype == words.dtype and len(base) >= length
-            and base.ctypes.data == words.ctypes.data):
-        return base[:length]
-    grown = np.empty(int(max(length, len(words)) * ROOM) + 1024, words.dtype)
-    grown[:len(words)] = words
+def _room(array: np.ndarray, length: int) -> np.ndarray:
+    """``array`` as an array of ``length`` rows (its first ones kept: those past its end undefined) in
+    the buffer with room that it is a view of where that is long enough, else in a new one with room."""
+    owner = _ROOMY.get(array.ctypes.data)
+    if (owner is not None and array.base is owner and len(owner) >= length and owner.dtype == array.dtype
+            and owner.shape[1:] == array.shape[1:] and array.flags.c_contiguous):
+        return owner[:length]
+    grown = np.empty((int(max(length, len(array)) * ROOM) + 64,) + array.shape[1:], array.dtype)
+    grown[:len(array)] = array
+    _ROOMY[grown.ctypes.data] = grown
     return grown[:length]
 
 

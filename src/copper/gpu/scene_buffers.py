@@ -89,6 +89,8 @@ class SceneBuffers:
                 self._key, self.last_update = key, "patched"
                 return self.program
         program = encode(scene, selected, flat=self.flat)
+        if self.flat and isinstance(scene, Scene):
+            incremental.prepare(program)  # (for the patches to come)
         grids = mesh_atlas.assign(program)
         profiles = profile_buffer.assign(program)
         cells = world_grid.build(program, self.exact_within) if self.use_grid else world_grid.whole(program.count)
