@@ -152,6 +152,7 @@ def test_adds_and_deletes_at_the_top_are_spliced_bit_for_bit(monkeypatch):
         buffers = SceneBuffers(device, grid=True)
         buffers.update(scene)
         how, grids, selected = [], [], set()
+        kept = [buffers.program.data.base, buffers.program.tree.lo.base, buffers.program.items.start.base]
 
         def sphere(lo=lo, hi=hi):
             return Sphere(0.4, position=tuple(rng.uniform(lo + 1, hi - 1)), k=float(rng.choice([0.0, 0.2])))
@@ -174,6 +175,9 @@ def test_adds_and_deletes_at_the_top_are_spliced_bit_for_bit(monkeypatch):
             _check(buffers, scene, selected, device)
         assert how == ["patched"] * 9, how
         assert grids.count("patched") >= 3, grids  # (else the count of primitives changed the grid's cells)
+        # (moved in place: the buffers the full build's arrays were put in have room for these splices)
+        now = [buffers.program.data.base, buffers.program.tree.lo.base, buffers.program.items.start.base]
+        assert all(a is b for a, b in zip(now, kept))
         if kind == "mixed":  # (the clustered scene's root holds 60 clusters: folded whole, at no cost)
             assert len(whole_folds) == 1, whole_folds  # (the full build's, which keeps the hull)
 

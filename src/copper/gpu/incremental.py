@@ -162,16 +162,32 @@ def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, se
     return program, cells, Patch(ranges, words)
 
 
-def prepare(program: Program) -> None:
+def prepare(program: Program, cells: world_grid.Grid | None = None) -> None:
     """Make after a full build what the first patch would otherwise make over the whole scene: the
-    root's kept hull (refolds by a few children) and the sorted half-extents (the typical size after a
-    splice). A fraction of the build's own cost."""
-    tree = program.tree
-    if tree is None or program.items is None or program.items.node is None or not len(tree.nodes):
+    root's kept hull (refolds by a few children), the sorted half-extents (the typical size after a
+    splice), whether the root's children are all shown, and the arrays a splice moves (those of the
+    tree, the instructions, the items, and of ``cells``) in buffers with room to grow in place. A
+    fraction of the build's own cost."""
+    tree, items = program.tree, program.items
+    if tree is None or items is None or items.node is None:
         return
     if tree.group[0] and tree.count[0] > WIDE:
         _fold(tree, 0)  # (the same box: it keeps the hull)
     tree._halves = np.sort(_halves(program.data))
+    root = tree.nodes[0]
+    tree._all_shown = isinstance(root, Group) and int(tree.count[0]) == len(root.children)
+    n = len(tree.nodes)
+    roomy = [(tree, name) for name, a in vars(tree).items() if isinstance(a, np.ndarray) and len(a) == n
+             and name != "prims"]
+    roomy += [(items, name) for name, a in vars(items).items() if isinstance(a, np.ndarray)]
+    roomy.append((program, "data"))
+    if cells is not None and cells.plan is not None:
+        roomy += [(cells.plan, name) for name in ("leaf", "listed", "active", "depth", "first", "last")]
+        roomy.append((cells, "words"))
+    for owner, name in roomy:
+        array = getattr(owner, name)
+        if array.ndim and array.flags.c_contiguous:
+            setattr(owner, name, _room(array, len(array)))
 
 
 MAX_SPLICE = 64  # the most primitives put in or taken out at one place of the root's list that are spliced
@@ -260,8 +276,8 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
             setattr(tree, name, _spliced(array, at, r, np.zeros((n_new,) + array.shape[1:], array.dtype)))
     tree.nodes[at:at + r] = inserted
     shift = lambda v: np.where(v >= at + r, v + delta, v)  # noqa: E731 (old tree indices to new)
-    tree.first[1:] = shift(tree.first[1:])
-    tree.parent = shift(tree.parent)
+    _shift(tree.first[1:], at + r, delta)
+    _shift(tree.parent, at + r, delta)
     tree.parent[fresh] = 0
     tree.depth[fresh] = 1
     tree.count[0] += delta
@@ -290,14 +306,17 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     program.bounds, program.unbounded = rows.bounds, rows.unbounded
     starts = np.arange(s0, s0 + n_new)
     past = s0 + r  # the first instruction after the place (old numbering)
-    items.start = _spliced(np.where(items.start >= past, items.start + delta, items.start), j, r, starts)
-    items.end = _spliced(np.where(items.end > past, items.end + delta, items.end), j, r, starts + 1)
-    parent = np.where(items.parent >= j + r, items.parent + delta, items.parent)
-    items.parent = _spliced(parent, j, r, np.full(n_new, -1))
+    _shift(items.start, past, delta)
+    items.start = _spliced(items.start, j, r, starts)
+    _shift(items.end, past + 1, delta)
+    items.end = _spliced(items.end, j, r, starts + 1)
+    _shift(items.parent, j + r, delta)
+    items.parent = _spliced(items.parent, j, r, np.full(n_new, -1))
     items.group = _spliced(items.group, j, r, np.zeros(n_new, bool))
     if items.modified is not None:
         items.modified = _spliced(items.modified, j, r, np.zeros(n_new, bool))
-    items.node = _spliced(shift(items.node), j, r, fresh)
+    _shift(items.node, at + r, delta)
+    items.node = _spliced(items.node, j, r, fresh)
     for name in ("lo", "hi", "op", "k"):
         setattr(items, name, _spliced(getattr(items, name), j, r, getattr(tree, name)[fresh]))
     items.primitives += delta
@@ -752,6 +771,12 @@ def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.nda
 
 ROOM = 1.25  # arrays that a splice moved keep this much room to grow in place
 _ROOMY: weakref.WeakValueDictionary = weakref.WeakValueDictionary()  # the buffers with room, by address
+
+
+def _shift(values: np.ndarray, past: int, delta: int) -> None:
+    """Add ``delta`` to the ``values`` from ``past`` on (indices after a splice's place), in place."""
+    if delta:
+        np.add(values, delta, out=values, where=values >= past)
 
 
 def _room(array: np.ndarray, length: int) -> np.ndarray:

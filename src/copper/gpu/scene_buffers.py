@@ -89,11 +89,11 @@ class SceneBuffers:
                 self._key, self.last_update = key, "patched"
                 return self.program
         program = encode(scene, selected, flat=self.flat)
-        if self.flat and isinstance(scene, Scene):
-            incremental.prepare(program)  # (for the patches to come)
         grids = mesh_atlas.assign(program)
         profiles = profile_buffer.assign(program)
         cells = world_grid.build(program, self.exact_within) if self.use_grid else world_grid.whole(program.count)
+        if self.flat and isinstance(scene, Scene):
+            incremental.prepare(program, cells)  # (for the patches to come)
         self._key, self._scene, self.last_update, self.last_grid = key, scene, "built", "built"
         self._upload(program, cells, grids, profiles)
         return program
