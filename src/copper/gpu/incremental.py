@@ -716,15 +716,13 @@ def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.nda
     nz = int(wdims[2])
     box_cells = (row_first[:, None] + np.arange(nz)).ravel()
     old_counts = head[box_cells, 1].astype(np.int64)
-    old_listed = head[:, 1] > 0
-    starts = head[:, 0].astype(np.int64)
+    begin = head[row_first, 0].astype(np.int64)  # where each row's runs begin (a row's cells' are in a row)
     table_at = 4 * n_cells
     changed: list[tuple[int, int]] = []
+    per_row = counts.reshape(-1, nz).sum(axis=1)
+    at = np.concatenate([[0], np.cumsum(per_row)])
     if np.array_equal(old_counts, counts):
         # the same number of runs in every cell: each row's runs go where its old ones were
-        begin = starts[row_first]
-        per_row = counts.reshape(-1, nz).sum(axis=1)
-        at = np.concatenate([[0], np.cumsum(per_row)])
         for r in range(len(row_first)):
             if per_row[r]:
                 lo = table_at + 2 * int(begin[r])
@@ -734,22 +732,10 @@ def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.nda
                     changed.append((lo, lo + len(new)))
         return changed
     # the rows' runs change in number: the runs between and after them move (in place, where the words'
-    # buffer has room; runs are two words) and the header's first runs follow
-    all_counts = head[:, 1].astype(np.int64)
-    all_counts[box_cells] = counts
+    # buffer has room; runs are two words) and the header's first runs after each row by as much
     n_runs = (len(words) - table_at) // 2
-    ends = np.concatenate([starts, [n_runs]])
-    begin, end = ends[row_first], ends[row_first + nz]  # each row's old runs
-    per_row = counts.reshape(-1, nz).sum(axis=1)
-    at = np.concatenate([[0], np.cumsum(per_row)])
+    end = begin + old_counts.reshape(-1, nz).sum(axis=1)
     shift = np.cumsum(per_row - (end - begin))  # how far the runs after each row move
-    kept = clear = head[:, 2]  # (kept where the cells listed stay)
-    listed = all_counts > 0
-    if not np.array_equal(listed, old_listed):
-        fresh = world_grid.clearance(plan, listed).view(np.uint32)
-        clear = kept if np.array_equal(fresh, kept) else fresh
-    first_cell = int(row_first[0])
-    first_word = 4 * first_cell if clear is kept else 0
     length = table_at + 2 * (n_runs + int(shift[-1]))
     out = _room(words, length)
     seg_end = np.concatenate([begin[1:], [n_runs]])  # the runs between row r and the next: end[r]..seg_end[r]
@@ -758,15 +744,27 @@ def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.nda
     for a, b, d in [m for m in reversed(moves) if m[2] > 0] + [m for m in moves if m[2] < 0]:
         if b > a:
             _move(out, table_at + 2 * a, table_at + 2 * (a + d), 2 * (b - a))
+    head = out[:table_at].reshape(n_cells, 4)
+    row_next = np.concatenate([row_first[1:], [n_cells]])
     for r in range(len(row_first)):
+        c0, new_begin = int(row_first[r]), int(begin[r]) + (int(shift[r - 1]) if r else 0)
         if per_row[r]:
-            lo = table_at + 2 * (int(begin[r]) + (int(shift[r - 1]) if r else 0))
+            lo = table_at + 2 * new_begin
             out[lo:lo + 2 * int(per_row[r])] = table[at[r]:at[r + 1]].ravel()
-    new_head = out[:table_at].reshape(n_cells, 4)
-    new_head[:, 0] = np.cumsum(all_counts) - all_counts
-    new_head[:, 1], new_head[:, 2] = all_counts, clear
+        row_counts = counts[r * nz:(r + 1) * nz]
+        head[c0:c0 + nz, 1] = row_counts
+        head[c0:c0 + nz, 0] = new_begin + np.cumsum(row_counts) - row_counts
+        if shift[r]:  # (unsigned sums wrap around: adding this subtracts a negative shift)
+            np.add(head[c0 + nz:row_next[r], 0], np.uint32(int(shift[r]) % (1 << 32)),
+                   out=head[c0 + nz:row_next[r], 0])
+    first_cell = int(row_first[0])
+    first_word = 4 * first_cell
+    if not np.array_equal(old_counts > 0, counts > 0):  # cells emptied or filled: their clear distances
+        clear = world_grid.clearance(plan, head[:, 1] > 0).view(np.uint32)
+        if not np.array_equal(clear, head[:, 2]):
+            head[:, 2], first_word = clear, 0
     cells.words = out
-    return [(first_word, table_at), (table_at + 2 * int(starts[first_cell]), len(out))]
+    return [(first_word, table_at), (table_at + 2 * int(begin[0]), len(out))]
 
 
 ROOM = 1.25  # arrays that a splice moved keep this much room to grow in place
