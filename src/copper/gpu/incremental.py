@@ -21,6 +21,14 @@ part), which are listed again. Where the edit moves the scene's bounds or change
 an axis (their number follows the primitives' count, up to grid.MAX_CELLS), the grid is built whole from
 the spliced encoding.
 
+What it costs
+-------------
+The edit's size, but for a few passes over arrays in C. After a full build ``prepare`` keeps the root's
+hull (so that its box refolds by the children that changed or were spliced), the primitives' sorted
+half-extents (the typical size after a splice) and every array a splice moves in a buffer with room
+(``ROOM``), so that a splice moves in place what follows the place and nothing before it; a few changed
+nodes are found by the tree's id array, without an index of the whole tree.
+
 What is rebuilt
 ---------------
 Anything else that moves instructions or changes how the grid is laid out or opened falls back to the
