@@ -18,7 +18,7 @@ import numpy as np
 
 from copper.bench import scenes
 from copper.bench.edits import drag_target
-from copper.bench.timing import sync
+from copper.gpu.device import sync
 from copper.gpu.renderer import Renderer
 from copper.scene import Sphere
 
