@@ -70,6 +70,9 @@ const PHASE_SHADOW: u32 = 5u;
 const PHASE_AO: u32 = 6u;
 const PHASE_DONE: u32 = 7u;
 const SHADOW_STEPS: u32 = 48u;
+// the shadow march ends once the penumbra is this dark: what is left of the key light, smoothstep(0.02) =
+// 1.2e-3 of it, changes no pixel by more than one level of 255 (from 0.001, 6 % fewer evaluations on mixed 1000)
+const SHADOW_DARK: f32 = 0.02;
 const AO_GAIN: f32 = 0.8;   // the occlusion of a full crease at strength 1
 const AO_TAPS: u32 = 2u;     // a frame's; the frames' taps lie between each other's (params.jitter.z)
 
@@ -79,6 +82,8 @@ struct Shadow {
     t: f32,
     t_max: f32,
     res: f32,
+    a: vec3f,   // the last three samples' t (a.x oldest) ...
+    b: vec3f,   // ... and their distances (clamped to reach), for the valley between the middle two
 }
 
 // Soft shadow towards the light, like the original's march (penumbra min(h / (softness t)) shaped by
@@ -97,13 +102,35 @@ fn shadow_start(p: vec3f, n: vec3f, t_hit: f32) -> Shadow {
     // where the shadow ray stays farther than reach from the scene's box, nothing darkens it (but an
     // unbounded surface, which the ray marches the whole way to the light)
     let span = select(box_span(origin, l, reach()), vec2f(0.0, dist_l), flag(FLAG_UNBOUNDED));
-    return Shadow(origin, l, max(0.05 * reach(), span.x), min(dist_l, span.y), 1.0);
+    return Shadow(origin, l, max(0.05 * reach(), span.x), min(dist_l, span.y), 1.0, vec3f(0.0), vec3f(-1.0));
 }
 
-// One step of the shadow march at distance d from the scene.
+// The penumbra at a point of the shadow ray t along it, near (clamped to reach) from the scene.
+fn penumbra(near: f32, t: f32) -> f32 {
+    return near / min(params.light_pos.w * t, reach());
+}
+
+// One step of the shadow march at distance d from the scene. Besides the samples themselves, the penumbra
+// takes the valley between the last two but one: where the distance falls before it and rises after it
+// (a ray passing an edge, as a cut's rim), the lines through the samples on either side meet at the
+// ray's closest approach. Taking only the samples, the least of them would depend on where the steps
+// happen to fall, and neighbouring pixels' steps fall differently: bands.
 fn shadow_step(sh: ptr<function, Shadow>, d: f32) {
     let near = min(d, reach());
-    (*sh).res = min((*sh).res, near / min(params.light_pos.w * (*sh).t, reach()));
+    var res = min((*sh).res, penumbra(near, (*sh).t));
+    let ta = vec4f((*sh).a, (*sh).t);
+    let da = vec4f((*sh).b, near);
+    let fall = (da.y - da.x) / max(ta.y - ta.x, 1e-30);
+    let rise = (da.w - da.z) / max(ta.w - ta.z, 1e-30);
+    if (da.x > 0.0 && da.z > 0.0 && fall < 0.0 && rise > 0.0) {
+        // the two lines meet at tv, between the middle samples; no lower than the field's Lipschitz bound
+        let tv = clamp((da.z - rise * ta.z - da.y + fall * ta.y) / (fall - rise), ta.y, ta.z);
+        let dv = max(da.y + fall * (tv - ta.y), 0.5 * (da.y + da.z - (ta.z - ta.y)));
+        res = min(res, penumbra(min(dv, min(da.y, da.z)), tv));
+    }
+    (*sh).res = res;
+    (*sh).a = ta.yzw;
+    (*sh).b = da.yzw;
     (*sh).t += clamp(near, 0.02 * reach(), reach());
 }
 
@@ -379,7 +406,7 @@ fn render_pixel(gid: vec2u) {
     var p = ro;
     var n = vec3f(0.0);
     var h = 0.0;              // the normal's tap offset
-    var sh = Shadow(ro, rd, 0.0, 0.0, 1.0);
+    var sh = Shadow(ro, rd, 0.0, 0.0, 1.0, vec3f(0.0), vec3f(-1.0));
     var occ = 0.0;            // the occlusion's sum
     var missed = t > t_end;
     loop {
@@ -449,7 +476,7 @@ fn render_pixel(gid: vec2u) {
         } else if (phase == PHASE_SHADOW) {
             shadow_step(&sh, d);
             steps++;
-            if (sh.res < 0.001 || sh.t >= sh.t_max || steps >= SHADOW_STEPS) {
+            if (sh.res < SHADOW_DARK || sh.t >= sh.t_max || steps >= SHADOW_STEPS) {
                 phase = PHASE_AO;
                 steps = 0u;
             }
