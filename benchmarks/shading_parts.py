@@ -2,11 +2,13 @@
 the soft shadow, the ambient occlusion; each row adds one part; the last row is the resolve pass alone
 (the mean of the samples, sRGB, the outline), which frames with a selection also run (the others store the
 mean in the render pass). Same device, one process.
+``--count``: also the primitives evaluated per pixel in each row (one frame of the counting build), so the
+difference between rows is what each part evaluates.
 Each row is drawn by the pipeline the modeler settles on for it (``--pipeline auto``: the specialised one
 where it is built and faster, as ``copper.gpu.specialise`` chooses) or by the interpreter.
 
     python benchmarks/shading_parts.py [--scene mixed] [--n 1000] [--size 1920x1080] [--frames 30]
-        [--pipeline auto|interp]
+        [--pipeline auto|interp] [--count]
 """
 
 import argparse
@@ -24,6 +26,7 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=30)
     ap.add_argument("--floor", choices=("on", "off"), default="on")
     ap.add_argument("--pipeline", choices=("auto", "interp"), default="auto")
+    ap.add_argument("--count", action="store_true", help="also the evaluations per pixel of each row")
     args = ap.parse_args()
     size = tuple(int(v) for v in args.size.split("x"))
     scene = scenes.build(args.scene, args.n, args.floor == "on", size)
@@ -33,6 +36,7 @@ def main() -> None:
     parts = [("march", march, False, 0.0), ("+ normal, shading", full, False, 0.0),
              ("+ soft shadow", full, True, 0.0), ("+ occlusion (all)", full, True, 1.0)]
     print(f"{args.scene} n={args.n} floor {args.floor} {size[0]}x{size[1]}, {full.device.adapter.info['device']}")
+    counters = {shade: Renderer(full.device, count=True, shade=shade) for shade in (False, True)} if args.count else {}
     base = None
     for name, r, shadows, ao in parts:
         scene.render.shadows, scene.render.ambient_occlusion = shadows, ao
@@ -42,8 +46,12 @@ def main() -> None:
         drawn = r.specialiser.variant(r.active_pipeline()) if r.specialiser else None
         times = time_frames(r.device, r.encode, args.frames)
         base = base or times.median
+        evals = ""
+        if counters:
+            counts = counters[r is full].render(scene, size).depth
+            evals = f", {counts.mean():6.1f} evaluations a pixel"
         print(f"{name:>20}: {times.median:8.2f} ms median ({times.method}), {times.median / base:5.2f}x the march, "
-              f"drawn by {drawn or 'interp'}")
+              f"drawn by {drawn or 'interp'}{evals}")
 
     def resolve_alone(enc, timestamp_writes=None):
         cp = enc.begin_compute_pass(**({"timestamp_writes": timestamp_writes} if timestamp_writes else {}))

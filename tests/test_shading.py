@@ -185,3 +185,18 @@ def test_the_floor_far_from_the_scene_takes_no_occlusion_taps_and_looks_the_same
     bare = _occlusion_renderer(False).render(scene, size)
     darker = floor & (np.abs(plain.color.astype(int) - bare.color.astype(int)).max(axis=-1) > 2)
     assert darker.sum() > 20 and (spared[darker] == 0).all()
+
+
+def test_the_soft_shadow_on_a_cut_face_has_no_bands():
+    # the demo's carved cube close up: the rim of the spherical cut shadows the cut face, and a penumbra
+    # taken from the shadow steps' samples alone banded with where the steps fell (p95 of 11.9 before)
+    scene = copper.demo()
+    scene.camera = Camera(target=(-2.0, 0.1, 0.5), yaw=20.0, pitch=24.0, distance=3.0, fov=50.0)
+    scoop = next(node for node in scene.nodes() if node.name == "Scoop")
+    frame = Renderer().render(scene, (160, 120))
+    face = frame.ids == scoop.id
+    assert face.sum() > 2000
+    lum = frame.color[..., :3].astype(float) @ [0.3, 0.59, 0.11]
+    inner = face[:, :-2] & face[:, 1:-1] & face[:, 2:]
+    curvature = np.abs(lum[:, :-2] - 2 * lum[:, 1:-1] + lum[:, 2:])[inner]  # across the bands (along rows)
+    assert np.percentile(curvature, 95) < 8.0  # 5.6 with the valley between samples
