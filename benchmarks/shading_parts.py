@@ -3,18 +3,20 @@ the soft shadow, the ambient occlusion; each row adds one part; the last row is 
 (the mean of the samples, sRGB, the outline), which frames with a selection also run (the others store the
 mean in the render pass). Same device, one process.
 ``--count``: also the primitives evaluated per pixel in each row (one frame of the counting build), so the
-difference between rows is what each part evaluates.
+difference between rows is what each part evaluates. ``--cells N``: the world grid with N cells a primitive
+(``copper.gpu.grid.CELLS_PER_PRIMITIVE``) instead of its default, to time a finer or coarser grid.
 Each row is drawn by the pipeline the modeler settles on for it (``--pipeline auto``: the specialised one
 where it is built and faster, as ``copper.gpu.specialise`` chooses) or by the interpreter.
 
     python benchmarks/shading_parts.py [--scene mixed] [--n 1000] [--size 1920x1080] [--frames 30]
-        [--pipeline auto|interp] [--count]
+        [--pipeline auto|interp] [--count] [--cells N]
 """
 
 import argparse
 
 from copper.bench import scenes
 from copper.bench.timing import time_frames
+from copper.gpu import grid
 from copper.gpu.renderer import WORKGROUP, Renderer
 
 
@@ -27,7 +29,11 @@ def main() -> None:
     ap.add_argument("--floor", choices=("on", "off"), default="on")
     ap.add_argument("--pipeline", choices=("auto", "interp"), default="auto")
     ap.add_argument("--count", action="store_true", help="also the evaluations per pixel of each row")
+    ap.add_argument("--cells", type=int, default=grid.CELLS_PER_PRIMITIVE, help="the world grid's cells a primitive")
     args = ap.parse_args()
+    if args.cells < 1:
+        ap.error(f"--cells must be at least 1, got {args.cells}")
+    grid.CELLS_PER_PRIMITIVE = args.cells
     size = tuple(int(v) for v in args.size.split("x"))
     scene = scenes.build(args.scene, args.n, args.floor == "on", size)
     full, march = Renderer(), Renderer(device=None, shade=False)
@@ -35,7 +41,8 @@ def main() -> None:
         full.specialiser = march.specialiser = None
     parts = [("march", march, False, 0.0), ("+ normal, shading", full, False, 0.0),
              ("+ soft shadow", full, True, 0.0), ("+ occlusion (all)", full, True, 1.0)]
-    print(f"{args.scene} n={args.n} floor {args.floor} {size[0]}x{size[1]}, {full.device.adapter.info['device']}")
+    print(f"{args.scene} n={args.n} floor {args.floor} {size[0]}x{size[1]}, {args.cells} cells a primitive, "
+          f"{full.device.adapter.info['device']}")
     counters = {shade: Renderer(full.device, count=True, shade=shade) for shade in (False, True)} if args.count else {}
     base = None
     for name, r, shadows, ao in parts:
