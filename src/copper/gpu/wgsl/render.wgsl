@@ -279,7 +279,7 @@ fn begin_shadow(p: vec3f, n: vec3f, t: f32) -> Shadow {
     if (wants_shadow(p, n)) {
         return shadow_start(p, n, t);
     }
-    return Shadow(p, n, 1.0, 0.0, 1.0);
+    return Shadow(p, n, 1.0, 0.0, 1.0, vec3f(0.0), vec3f(-1.0));
 }
 
 // Whether hit point p takes the occlusion's taps
