@@ -26,8 +26,8 @@ VARIANTS = {
     # a finer world grid (the shader as it is)
     "cells-32": [],
     # without the box floor of primitives below a non-uniform scale (FLAG_BOXED): what its test costs
-    "unboxed": [("return boxed_distance(i, primitive_distance(kind, q, insts[i].p0) * insts[i].misc.x, p);",
-                 "return primitive_distance(kind, q, insts[i].p0) * insts[i].misc.x;")],
+    "unboxed": [("return boxed_distance(i, primitive_distance(kind, node_local(i, p), insts[i].p0) * insts[i].misc.x, "
+                 "p);", "return primitive_distance(kind, node_local(i, p), insts[i].p0) * insts[i].misc.x;")],
 }
 CELLS = {"cells-32": 32}  # grid.CELLS_PER_PRIMITIVE for a variant
 DEFAULT_CELLS = grid.CELLS_PER_PRIMITIVE
