@@ -23,7 +23,7 @@ if [ $PART = a ]; then
   # 18: the row against seed-compute, and the frame's fixed cost
   at head 70 spec-row $B --frames ${F:-30} --scenes row --n 1,5,20,50,200 --floor off,on --modes copper,seed-compute --seed-max-n 200 --no-edits --json $O/spec-row.json
   at base 40 spec-row-base $B --frames ${F:-30} --scenes row --n 1,5,20 --floor off,on --modes copper --no-edits --json $O/spec-row-base.json
-  at head 40 fixed-cost python3 benchmarks/fixed_cost.py --sizes $S --cases row:1:off,row:1:on,row:20:off,row:20:on,mixed:1000:on --frames ${F:-30}
+  at head 60 fixed-cost python3 benchmarks/fixed_cost.py --sizes $S --cases row:1:off,row:1:on,row:20:off,row:20:on,mixed:1000:on --frames ${F:-30}
 else
   # 12: repetition at scale (head, then the session's start)
   at head 60 repeat python3 benchmarks/bench_repeat.py $S 30
