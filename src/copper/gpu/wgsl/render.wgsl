@@ -231,9 +231,18 @@ fn wants_shadow(p: vec3f, n: vec3f) -> bool {
 
 // The tiles of 8x8 pixels (a workgroup each) with a pixel that needs the scene: `plain` lists them and
 // makes the dispatch of `render` over them. Their buffer (copper.gpu.renderer._tile_buffer), for n tiles:
-// a flag per tile (set: listed), the count listed, the dispatch's workgroups x, y, z (the list's index is
-// y * MAX_GROUPS + x), the list (x | y << 16, in tiles).
+// a flag per tile (set: listed), the count listed, the dispatch's workgroups x, y, z (the dispatch's index
+// is y * MAX_GROUPS + x), the list (x | y << 16, in tiles). The list is in the order the flags were set,
+// which scatters neighbouring tiles over the GPU: drawn so, a scene that fills the image took 6 to 12 % more
+// than the whole image in its own order (H200). So past a share of the tiles (1 / LIST_SHARE) the dispatch
+// covers every tile in the image's order instead, and the tiles not flagged return at once.
 const MAX_GROUPS: u32 = 65535u;   // WebGPU's maxComputeWorkgroupsPerDimension
+const LIST_SHARE: u32 = 4u;
+
+// Whether render walks every tile in the image's order rather than the list (of `count` tiles, of n)
+fn walks_image(count: u32, n: u32) -> bool {
+    return count > n / LIST_SHARE;
+}
 const TILE: u32 = 8u;
 
 fn tile_columns() -> u32 {
@@ -366,21 +375,34 @@ fn plain(@builtin(global_invocation_id) gid: vec3u, @builtin(workgroup_id) wg: v
             let n = tile_count();
             let slot = atomicAdd(&tiles[n], 1u);
             atomicStore(&tiles[n + 4u + slot], wg.x | (wg.y << 16u));
-            atomicMax(&tiles[n + 1u], min(slot + 1u, MAX_GROUPS));
-            atomicMax(&tiles[n + 2u], slot / MAX_GROUPS + 1u);
+            // the dispatch: the list's length, or every tile once the list is past its share (the largest
+            // such value wins, and the final count says which render reads)
+            let m = select(slot + 1u, n, walks_image(slot + 1u, n));
+            atomicMax(&tiles[n + 1u], min(m, MAX_GROUPS));
+            atomicMax(&tiles[n + 2u], (m - 1u) / MAX_GROUPS + 1u);
         }
     }
 }
 
-// The tiles `plain` listed, dispatched indirectly (or, to time a pipeline, every tile listed by hand)
+// The tiles `plain` listed, dispatched indirectly (or, to time a pipeline, every tile listed by hand): the
+// list, or every tile in the image's order (walks_image)
 @compute @workgroup_size(8, 8)
 fn render(@builtin(workgroup_id) wg: vec3u, @builtin(local_invocation_id) lid: vec3u) {
     let n = tile_count();
     let i = wg.y * MAX_GROUPS + wg.x;
-    if (i >= listed[n]) {
-        return;
+    let count = listed[n];
+    var tile: u32;
+    if (walks_image(count, n)) {
+        if (i >= n || listed[i] == 0u) {
+            return;
+        }
+        tile = (i % tile_columns()) | ((i / tile_columns()) << 16u);
+    } else {
+        if (i >= count) {
+            return;
+        }
+        tile = listed[n + 4u + i];
     }
-    let tile = listed[n + 4u + i];
     let gid = vec2u(tile & 0xffffu, tile >> 16u) * TILE + lid.xy;
     if (gid.x < params.size.x && gid.y < params.size.y) {
         render_pixel(gid);
