@@ -291,3 +291,32 @@ def test_the_kinds_pipeline_draws_mesh_nodes_and_profile_solids(renderers, kinds
     reference = plain.render(scene, SIZE)
     assert {n.id for n in scene.root.children} <= set(np.unique(reference.ids).tolist())
     _same_image(frame, reference)
+
+
+def test_the_race_repeats_a_fast_frame_so_that_the_frames_decide():
+    """On a device where a small frame takes microseconds, each timing of the race draws it up to RACE_REPEAT
+    times in one submission (a slow one, as lavapipe's, once), and the faster pipeline wins."""
+    import time as _time
+
+    r = Renderer()
+    scene = Scene(Group(children=[copper.sphere(1)]), camera=Camera(distance=6))
+    r.render(scene, SIZE)
+    calls = {"base": [], "special": []}
+
+    def offscreen(pipeline, size, params):
+        name = "special" if pipeline == "special" else "base"
+
+        def draw(repeat=1):
+            calls[name].append(repeat)
+            _time.sleep(repeat * (2e-5 if name == "special" else 4e-5))  # the special one twice as fast
+        return draw
+
+    r._offscreen = offscreen
+    r.RACE_SECONDS = 1.0  # the probe's frame is far under it: the cap
+    assert r._race("special") is True
+    assert calls["base"][:2] == [1, 1] and calls["special"][0] == 1  # warm-ups, then the probe
+    timed = calls["base"][2:] + calls["special"][1:]
+    assert len(timed) == 2 * r.RACE_ROUNDS and set(timed) == {r.RACE_REPEAT}
+    r.RACE_SECONDS = 0.0  # a frame slower than the budget: drawn once a timing
+    calls = {"base": [], "special": []}
+    assert r._race("special") is True and set(calls["base"] + calls["special"]) == {1}

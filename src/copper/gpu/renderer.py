@@ -316,24 +316,32 @@ class Renderer:
     # cost a fraction of a frame, large enough to hold the scene's view
     RACE_PIXELS = 160 * 100
     RACE_ROUNDS = 5
+    RACE_SECONDS = 0.005  # what each timing of the race should take, by repeating the frame ...
+    RACE_REPEAT = 64  # ... at most this many times (one submission)
 
     def _race(self, special, base=None) -> bool:
         """Whether ``special`` draws the current scene faster than ``base`` (None: the interpreter): a few
         frames of each at RACE_PIXELS with the current view, interleaved, least wall time to a finished
-        frame."""
+        frame. Each timing draws the frame as many times as fill about RACE_SECONDS (at most RACE_REPEAT)
+        in one submission, so that on a fast GPU, where one such frame takes microseconds, the frames
+        rather than the submit and the wait decide."""
         w, h = self.size
         s = math.sqrt(self.RACE_PIXELS / max(w * h, 1))
         size = (max(1, round(w * s)), max(1, round(h * s)))
         params = self._params_now.copy()
         params["size"] = size
         draws = [self._offscreen(p, size, params) for p in (base or self.pipeline, special)]
+        for draw in draws:  # both warmed up
+            draw()
+        t0 = time.perf_counter()
+        draws[0]()  # how long a frame takes with its submit and wait
+        repeat = int(min(self.RACE_REPEAT, max(1, self.RACE_SECONDS // max(time.perf_counter() - t0, 1e-6))))
         times = [[], []]
-        for r in range(self.RACE_ROUNDS + 1):  # the first round warms both up
+        for r in range(self.RACE_ROUNDS):
             for j in (0, 1) if r % 2 else (1, 0):
                 t0 = time.perf_counter()
-                draws[j]()
-                if r:
-                    times[j].append(time.perf_counter() - t0)
+                draws[j](repeat)
+                times[j].append(time.perf_counter() - t0)
         # the least time of each: on a shared machine other work only ever adds to a frame, and the
         # median of five still picked the slower one under a load of 9 (docs/performance.md)
         return min(times[1]) < min(times[0])
@@ -354,12 +362,13 @@ class Renderer:
         group = self.device.create_bind_group(layout=pipeline.get_bind_group_layout(0), entries=self._entries(
             pipeline, buffer, targets, _sum_textures(self.device, size), tiles, 0))
 
-        def draw() -> None:
+        def draw(repeat: int = 1) -> None:
             enc = self.device.create_command_encoder()
             cp = enc.begin_compute_pass()
             cp.set_pipeline(pipeline)
             cp.set_bind_group(0, group)
-            cp.dispatch_workgroups(*groups)
+            for _ in range(repeat):
+                cp.dispatch_workgroups(*groups)
             cp.end()
             self.device.queue.submit([enc.finish()])
             read_texture(self.device, targets["ids"], (0, 0), (1, 1))  # returns once the frame is done
