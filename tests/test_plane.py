@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from images import assert_same_image
 from random_scenes import random_scene
 
 import copper
@@ -165,9 +166,7 @@ def test_random_scenes_with_planes_render_as_brute_force(seed):
     scene.camera = Camera(yaw=35, pitch=25, distance=9)
     fast = Renderer().render(scene, (96, 64))
     slow = Renderer(accelerate=False).render(scene, (96, 64))
-    assert (fast.ids == slow.ids).mean() >= 0.999
-    close = np.all(np.abs(fast.color.astype(int) - slow.color.astype(int)) <= 2, axis=-1)
-    assert close.mean() >= 0.995
+    assert_same_image(fast, slow)
 
 
 def test_export_refuses_an_endless_surface_and_meshes_the_box_given(tmp_path, capsys):

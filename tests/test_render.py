@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from images import assert_same_image
 from PIL import Image
 from random_scenes import random_scene
 
@@ -130,9 +131,7 @@ def test_accelerated_image_equals_brute_force(seed):
     scene.camera = Camera(yaw=35, pitch=25, distance=9)
     fast = Renderer().render(scene, (96, 64))
     slow = Renderer(accelerate=False).render(scene, (96, 64))
-    assert (fast.ids == slow.ids).mean() >= 0.999
-    close = np.all(np.abs(fast.color.astype(int) - slow.color.astype(int)) <= 2, axis=-1)
-    assert close.mean() >= 0.995
+    assert_same_image(fast, slow)
 
 
 @pytest.mark.parametrize("kind", ["mixed", "clustered"])
@@ -143,9 +142,7 @@ def test_benchmark_scenes_render_the_same_with_and_without_acceleration(kind):
     fast = Renderer().render(scene, (128, 72))
     slow = Renderer(accelerate=False).render(scene, (128, 72))
     assert (fast.ids > 0).mean() > 0.1  # the objects fill much of the view
-    assert (fast.ids == slow.ids).mean() >= 0.999
-    close = np.all(np.abs(fast.color.astype(int) - slow.color.astype(int)) <= 2, axis=-1)
-    assert close.mean() >= 0.995
+    assert_same_image(fast, slow)
 
 
 def _compare_reference(name, image, regen, output_dir, tolerance=2, max_bad=0.001):

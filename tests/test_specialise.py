@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from images import assert_same_image
 from random_scenes import random_scene
 
 import copper
@@ -15,11 +16,7 @@ SIZE = (96, 64)
 
 
 def _same_image(a, b):
-    assert (a.ids == b.ids).mean() >= 0.999
-    close = np.all(np.abs(a.color.astype(int) - b.color.astype(int)) <= 2, axis=-1)
-    assert close.mean() >= 0.995
-    hit = a.ids >= 0
-    assert np.allclose(a.depth[hit], b.depth[hit], rtol=1e-3, atol=1e-3)
+    assert_same_image(a, b, depth=True)
 
 
 @pytest.fixture(scope="module")
