@@ -10,8 +10,9 @@ What stays data
     Transforms, sizes, colours, k, ids and the selection are read from the same instruction buffer as
     the interpreter's, so a move, a resize or a recolour keeps the pipeline; only a change of structure
     (add, delete, regroup, a new op, hard to smooth) needs another, and the interpreter draws until it is
-    built. Kinds the generator does not know (a code outside the primitives' table) and scenes with
-    modifiers keep the interpreter.
+    built. Kinds the generator does not know (a code outside the primitives' table) keep the interpreter;
+    mesh nodes, profile solids and nodes with modifiers are drawn by the kinds pipeline (see Specialiser)
+    but never unrolled.
 
 When a pipeline is built
     Once a structure has been the current one for STABLE_S (so a run of edits builds nothing), on a worker
@@ -97,8 +98,8 @@ def _kinds(data: bool = False) -> dict:
 def data_bindings(program: Program) -> set[int]:
     """The binding numbers of the data buffers ``program``'s kinds read (DATA_BINDINGS)."""
     used = set(np.unique(program.data.view(np.int32)[:, CODE]).tolist())
-    return {SCENE_BINDINGS.numbers[DATA_BINDINGS[s.kind]] for c, s in _kinds(data=True).items()
-            if c in used and s.kind in DATA_BINDINGS}
+    return {SCENE_BINDINGS.numbers[DATA_BINDINGS[s.kind]] for s in SPECS.values()
+            if s.kind in DATA_BINDINGS and s.code in used}
 
 
 def _known_flags(program: Program, modified: bool = False) -> bool:
@@ -189,8 +190,8 @@ def kinds_source(program: Program) -> str:
     """``render.wgsl`` with the interpreter whose switch of primitives holds only ``program``'s kinds: on a
     driver that runs every case of a switch with lanes masked off (lavapipe), each step then pays for the
     kinds of this scene instead of all of them."""
-    code = program.data.view(np.int32)[:, CODE]
-    used = [s for c, s in sorted(_kinds(data=True).items()) if c in set(code.tolist())]
+    codes = set(np.unique(program.data.view(np.int32)[:, CODE]).tolist())
+    used = [s for c, s in sorted(_kinds(data=True).items()) if c in codes]
     *cases, last = used
     switch = [f"        case PRIM_{s.kind.upper()}: {{ return {s.call()}; }}" for s in cases]
     switch.append(f"        default: {{ return {last.call()}; }}")
@@ -238,8 +239,8 @@ class Specialiser:
         self._program: Program | None = None
         self._keys: dict[str, bytes | None] = {KINDS: None, UNROLLED: None}
         self._since = 0.0
-        self._variants: dict[int, str] = {}  # id of each pipeline built: KINDS or UNROLLED (its bindings)
-        self._data: dict[int, set[int]] = {}  # id of each kinds pipeline built: the data bindings it reads
+        # id of each pipeline built: (KINDS or UNROLLED, the data bindings it reads): what it binds
+        self._built: dict[int, tuple[str, set[int]]] = {}
 
     def offer(self, program: Program) -> None:
         """Note the program the renderer now draws (each update); a structure new to it starts its clock."""
@@ -277,16 +278,16 @@ class Specialiser:
 
     def variant(self, pipeline: wgpu.GPUComputePipeline | None) -> str | None:
         """KINDS or UNROLLED for a pipeline this specialiser built, else None (the interpreter)."""
-        return self._variants.get(id(pipeline))
+        return self._built.get(id(pipeline), (None,))[0]
 
     def bind_entries(self, pipeline: wgpu.GPUComputePipeline, scene_entries: list[dict]) -> list[dict]:
         """The scene's bind group entries (``SceneBuffers.entries``) as ``pipeline`` binds them."""
         variant = self.variant(pipeline)
         if variant == UNROLLED:
             return bind_entries(scene_entries)
-        if variant == KINDS:  # the interpreter's own buffers: the kinds with buffers of their own keep the full one
+        if variant == KINDS:  # the interpreter's own buffers, and the data buffers of the scene's kinds
             core = {SCENE_BINDINGS.numbers[n] for n in ("insts", "scene_info", "cells", "mods")}
-            keep = core | self._data[id(pipeline)] | {MATERIAL_BINDINGS.numbers["materials"]}
+            keep = core | self._built[id(pipeline)][1] | {MATERIAL_BINDINGS.numbers["materials"]}
             return [e for e in scene_entries if e["binding"] in keep]
         return scene_entries
 
@@ -323,6 +324,6 @@ class Specialiser:
                      if variant == KINDS else self.constants)
         pipeline = self.device.create_compute_pipeline(layout="auto", compute={
             "module": module, "entry_point": "render", "constants": constants})
-        self._variants[id(pipeline)], self._data[id(pipeline)] = variant, data  # (before the warm-up draw)
+        self._built[id(pipeline)] = variant, data  # (before the warm-up draw, which binds it)
         self.warm(pipeline)
         return pipeline
