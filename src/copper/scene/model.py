@@ -287,8 +287,7 @@ class Scene(f.Validated):
         stamp = (self._tracker.revision, id(self.root))
         if self.__dict__.get("_plain") != stamp:
             return None
-        by_id, parents = self._lookup()
-        return by_id, parents
+        return self._lookup()
 
     def _added(self, known, nodes: list[Node], group: Group) -> bool:
         """The checks of :func:`check_tree` for ``nodes`` (a subtree just put into ``group``) against the
@@ -395,10 +394,10 @@ def check_tree(root: Node) -> bool:
     return False
 
 
-def _reach(node: Node, own: bool = True) -> str:
+def _reach(node: Node) -> str:
     """Whether ``node``'s shape is "empty", "bounded" or "unbounded" (a plane reaching it through unions),
-    by the rules that copper.sdf.bounds folds boxes with; ``own``: with its own modifiers (which keep what
-    they are given: those that could not are refused on an unbounded shape)."""
+    by the rules that copper.sdf.bounds folds boxes with. Its modifiers do not change it: they keep what
+    they are given, and those that could not are refused on an unbounded shape."""
     if not node.visible:
         return "empty"
     if isinstance(node, Primitive):
@@ -438,7 +437,7 @@ def _walk_checks(root: Node) -> None:
                 raise SceneError(f"scene: node '{node.name}' (id {node.id}) has modifiers inside {modified - 1} "
                                  f"modified nodes; at most {MAX_NESTED} may nest", field="modifiers")
             needs = [i for i, m in enumerate(node.modifiers) if m.kind in BOUNDED_ONLY]
-            if needs and _reach(node, own=False) == "unbounded":
+            if needs and _reach(node) == "unbounded":
                 m = node.modifiers[needs[0]]
                 raise SceneError(f"{node._label()}: modifiers[{needs[0]}] {m.kind} needs a bounded shape; this one "
                                  f"reaches to infinity (a plane in a union): cut it with an intersection first",
