@@ -150,6 +150,14 @@ def leaves(items, cell: np.ndarray, rows=slice(None)) -> tuple[np.ndarray, np.nd
     return whole, empty
 
 
+def primitive_halves(data: np.ndarray) -> np.ndarray:
+    """The largest box half-extent of each primitive among instructions ``data``, the finite ones (a
+    plane's box has no size: infinite in float32): what typical_size takes the median of."""
+    prim = data.view(np.int32)[:, CODE] < CODE_PUSH
+    half = data[prim, MISC + 1:MISC + 4].max(axis=1)
+    return half[np.isfinite(half)]
+
+
 def typical_size(program: Program) -> float:
     """The median of the primitives' largest box half-extents (world units; 1 with no primitive): the
     scene's own unit of length, which the renderer's shadows and occlusion and the grid's margin follow.
@@ -158,9 +166,7 @@ def typical_size(program: Program) -> float:
     found = program.__dict__.get("_typical_size")
     if found is not None:
         return found
-    prim = program.data.view(np.int32)[:, CODE] < CODE_PUSH
-    half = program.data[prim, MISC + 1:MISC + 4].max(axis=1)
-    half = half[np.isfinite(half)]  # a plane's box has no size (infinite in float32)
+    half = primitive_halves(program.data)
     found = float(np.median(half)) if len(half) else 1.0
     program.__dict__["_typical_size"] = found
     return found

@@ -181,7 +181,7 @@ def prepare(program: Program, cells: world_grid.Grid | None = None) -> None:
         return
     if tree.group[0] and tree.count[0] > WIDE:
         _fold(tree, 0)  # (the same box: it keeps the hull)
-    tree._halves = np.sort(_halves(program.data))
+    tree._halves = np.sort(world_grid.primitive_halves(program.data))
     root = tree.nodes[0]
     tree._all_shown = isinstance(root, Group) and int(tree.count[0]) == len(root.children)
     n = len(tree.nodes)
@@ -307,9 +307,9 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     none = np.zeros(0, np.int64)
     rows = _fill(tree, fresh, tree.code[fresh], tree.op[fresh], tree.k[fresh], tree.lo[fresh], tree.hi[fresh],
                  none, none, selected)
-    halves_out = _halves(program.data[s0:s0 + r])
+    halves_out = world_grid.primitive_halves(program.data[s0:s0 + r])
     program.data = _spliced(program.data, s0, r, rows.data)
-    _typical_spliced(program, halves_out, _halves(rows.data))
+    _typical_spliced(program, halves_out, world_grid.primitive_halves(rows.data))
     program.nodes[s0:s0 + r] = inserted
     program.bounds, program.unbounded = rows.bounds, rows.unbounded
     starts = np.arange(s0, s0 + n_new)
@@ -635,21 +635,13 @@ def _rewrite(program: Program, changed: np.ndarray, selected) -> np.ndarray:
     return rows
 
 
-def _halves(data: np.ndarray) -> np.ndarray:
-    """The primitives' largest box half-extents among instructions ``data`` (finite ones), as
-    grid.typical_size reads them."""
-    prim = data.view(np.int32)[:, CODE] < CODE_PUSH
-    half = data[prim, MISC + 1:MISC + 4].max(axis=1)
-    return half[np.isfinite(half)]
-
-
 def _typical_spliced(program: Program, out: np.ndarray, put: np.ndarray) -> None:
     """grid.typical_size of ``program`` after a splice took primitives of half-extents ``out`` out and put
     ``put`` in, from the sorted half-extents kept on the tree (made once), so that it costs the splice."""
     tree = program.tree
     halves = tree.__dict__.get("_halves")
     if halves is None:
-        halves = np.sort(_halves(program.data))
+        halves = np.sort(world_grid.primitive_halves(program.data))
     else:
         for v in out.tolist():
             i = int(np.searchsorted(halves, v))
