@@ -4,12 +4,13 @@ the soft shadow, the ambient occlusion; each row adds one part; the last row is 
 mean in the render pass). Same device, one process.
 ``--count``: also the primitives evaluated per pixel in each row (one frame of the counting build), so the
 difference between rows is what each part evaluates. ``--cells N``: the world grid with N cells a primitive
-(``copper.gpu.grid.CELLS_PER_PRIMITIVE``) instead of its default, to time a finer or coarser grid.
+(``copper.gpu.grid.CELLS_PER_PRIMITIVE``) instead of its default, to time a finer or coarser grid;
+``--max-cells N``: at most N cells (``grid.MAX_CELLS``), which large scenes reach.
 Each row is drawn by the pipeline the modeler settles on for it (``--pipeline auto``: the specialised one
 where it is built and faster, as ``copper.gpu.specialise`` chooses) or by the interpreter.
 
     python benchmarks/shading_parts.py [--scene mixed] [--n 1000] [--size 1920x1080] [--frames 30]
-        [--pipeline auto|interp] [--count] [--cells N]
+        [--pipeline auto|interp] [--count] [--cells N] [--max-cells N]
 """
 
 import argparse
@@ -30,10 +31,11 @@ def main() -> None:
     ap.add_argument("--pipeline", choices=("auto", "interp"), default="auto")
     ap.add_argument("--count", action="store_true", help="also the evaluations per pixel of each row")
     ap.add_argument("--cells", type=int, default=grid.CELLS_PER_PRIMITIVE, help="the world grid's cells a primitive")
+    ap.add_argument("--max-cells", type=int, default=grid.MAX_CELLS, help="the world grid's cells at most")
     args = ap.parse_args()
-    if args.cells < 1:
-        ap.error(f"--cells must be at least 1, got {args.cells}")
-    grid.CELLS_PER_PRIMITIVE = args.cells
+    if args.cells < 1 or args.max_cells < 1:
+        ap.error(f"--cells and --max-cells must be at least 1, got {args.cells} and {args.max_cells}")
+    grid.CELLS_PER_PRIMITIVE, grid.MAX_CELLS = args.cells, args.max_cells
     size = tuple(int(v) for v in args.size.split("x"))
     scene = scenes.build(args.scene, args.n, args.floor == "on", size)
     full, march = Renderer(), Renderer(device=None, shade=False)
@@ -41,8 +43,8 @@ def main() -> None:
         full.specialiser = march.specialiser = None
     parts = [("march", march, False, 0.0), ("+ normal, shading", full, False, 0.0),
              ("+ soft shadow", full, True, 0.0), ("+ occlusion (all)", full, True, 1.0)]
-    print(f"{args.scene} n={args.n} floor {args.floor} {size[0]}x{size[1]}, {args.cells} cells a primitive, "
-          f"{full.device.adapter.info['device']}")
+    print(f"{args.scene} n={args.n} floor {args.floor} {size[0]}x{size[1]}, {args.cells} cells a primitive "
+          f"(at most {args.max_cells}), {full.device.adapter.info['device']}")
     counters = {shade: Renderer(full.device, count=True, shade=shade) for shade in (False, True)} if args.count else {}
     base = None
     for name, r, shadows, ao in parts:

@@ -41,7 +41,10 @@ from .program import CODE, CODE_PUSH, MISC, OP_CODES, STACK, Program
 
 EXACT_WITHIN = 1.0  # typical primitive sizes: the margin is at least this (wgsl/render.wgsl's reach())
 CELLS_PER_PRIMITIVE = 16  # the grid's budget of cells for each primitive ...
-MAX_CELLS = 1 << 18  # ... up to this many (4 MB of headers)
+# ... up to this many (16 MB of headers): from 65536 primitives on the cells grow coarser than the budget.
+# At 1 << 18, mixed 100000 folded 599 primitives a pixel (2.6 cells a primitive); at 1 << 20, 252 (1 << 21:
+# 225, for twice the memory and a slower add, whose upload runs from the first changed cell on)
+MAX_CELLS = 1 << 20
 MAX_DIM = 4096
 SMOOTH_REACH = 1.25  # a smooth op of radius k reaches k beyond its box, and lowers the value by k / 4
 INTERSECT = OP_CODES["intersect"]
