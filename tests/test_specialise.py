@@ -263,7 +263,8 @@ def test_the_kinds_key_is_the_set_of_kinds():
     program = encode(Scene(Group(children=[a.copy(), b.copy()])), flat=True)
     program.data.view(np.int32)[1, CODE] = SPECS["mesh"].code  # its field is a buffer of its own: known
     assert specialise.kinds_key(program) not in (None, both)
-    assert specialise.data_bindings(program) == {specialise.SCENE_BINDINGS.numbers["mesh_atlas"]}
+    numbers = specialise.SCENE_BINDINGS.numbers
+    assert specialise.data_bindings(program) == {numbers["mesh_atlas"], numbers["mesh_grids"]}
     program.data.view(np.int32)[1, CODE] = _unknown_code()  # a code outside the primitives' table
     assert specialise.kinds_key(program) is None
 
@@ -282,7 +283,7 @@ def test_the_kinds_pipeline_draws_mesh_nodes_and_profile_solids(renderers, kinds
                   camera=Camera(yaw=30, pitch=35, distance=5))
     program = encode(scene, flat=True)
     numbers = specialise.SCENE_BINDINGS.numbers
-    assert specialise.data_bindings(program) == {numbers["mesh_atlas"], numbers["profiles"]}
+    assert specialise.data_bindings(program) == {numbers["mesh_atlas"], numbers["mesh_grids"], numbers["profiles"]}
     assert specialise.structure(program) is None  # not unrolled
     frame = _specialised(kinds_renderer, scene, variant=specialise.KINDS)
     reference = plain.render(scene, SIZE)

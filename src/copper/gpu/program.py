@@ -75,9 +75,10 @@ SCENE_BINDINGS = Bindings("scene_bindings", [
     # The world grid (copper/gpu/grid.py): per cell (first run, run count, clear as f32 bits, 0), then per
     # run (first instruction, end). A point folds only its cell's runs and caps the result by `clear`.
     ("cells", 15, "storage, read", "array<u32>", "copper.gpu.grid"),
-    # The mesh nodes' distance grids (copper/gpu/mesh_atlas.py): per grid a header of MESH_HEADER words
-    # (origin xyz and cell as f32 bits, samples per axis, first sample), then the samples as f32 bits.
-    ("mesh_atlas", 24, "storage, read", "array<u32>", "copper.gpu.mesh_atlas"),
+    # The mesh nodes' distance grids (copper/gpu/mesh_atlas.py): all of them packed in one r32float 3D
+    # texture, read texel by texel, and per grid a header (cell, its corner in the atlas, samples per axis).
+    ("mesh_atlas", 24, "", "texture_3d<f32>", "copper.gpu.mesh_atlas"),
+    ("mesh_grids", 26, "storage, read", "array<vec4u>", "copper.gpu.mesh_atlas: a header per grid"),
     # The profiles of extrusions and revolutions (copper/gpu/profile_buffer.py): per profile its count of 2D
     # instructions, then each one's code and parameters (f32 bits), a polygon's points among them.
     ("profiles", 25, "storage, read", "array<u32>", "copper.gpu.profile_buffer"),

@@ -53,8 +53,7 @@ class SceneBuffers:
         # also UNIFORM: a pipeline specialised to the scene (copper.gpu.specialise) reads it as a uniform
         self.insts = self._reserve(self.insts, 64 * INST_FLOATS * 4, INSTS_USAGE)
         self.grid = self._reserve(self.grid, 256, wgpu.BufferUsage.STORAGE)
-        self.atlas = self._reserve(None, 256, wgpu.BufferUsage.STORAGE)
-        self._grids: list = [None]  # the grids in the atlas (none yet: the first update writes it)
+        self.atlas = mesh_atlas.Atlas(device)  # the mesh grids (none: a 1x1x1 texture)
         self.profiles = self._reserve(None, 256, wgpu.BufferUsage.STORAGE)
         self._profiles: list | None = None  # the profiles in that buffer (None: not written yet)
         self.materials = self._reserve(self.materials, 64 * MATERIAL.nbytes, wgpu.BufferUsage.STORAGE)
@@ -129,7 +128,7 @@ class SceneBuffers:
         if (what.words is None or cells.words.nbytes > self.grid.size
                 or program.count * INST_FLOATS * 4 > self.insts.size
                 or program.count * MATERIAL.nbytes > self.materials.size
-                or [id(g) for g in grids] != [id(g) for g in self._grids]):
+                or [id(g) for g in grids] != [id(g) for g in self.atlas.grids]):
             self._upload(program, cells, grids, profiles)
             return True
         queue = self.device.queue
@@ -171,11 +170,9 @@ class SceneBuffers:
             queue.write_buffer(self.insts, 0, program.data)
             queue.write_buffer(self.materials, 0, self._materials)
         queue.write_buffer(self.grid, 0, cells.words)
-        if [id(g) for g in grids] != [id(g) for g in self._grids]:  # an edit seldom changes the grids
-            atlas = mesh_atlas.words(grids)
-            self.atlas = self._reserve(self.atlas, atlas.nbytes, wgpu.BufferUsage.STORAGE)
-            queue.write_buffer(self.atlas, 0, atlas)
-            self._grids = grids  # held, so their ids are not reused
+        if [id(g) for g in grids] != [id(g) for g in self.atlas.grids]:  # an edit seldom changes the grids
+            self.atlas.write(grids)
+            self.generation += 1
         if profiles != self._profiles:
             self._write_profiles(profiles)
         self._write_info(program, cells)
@@ -212,10 +209,11 @@ class SceneBuffers:
         """Bind group entries for the scene's bindings, numbered as ``SCENE_BINDINGS`` declares them;
         ``sample``: with the materials, for entry points that call ``scene_sample`` (an automatic layout
         holds only the bindings its entry point uses)."""
-        buffers = {"insts": self.insts, "scene_info": self.info, "cells": self.grid, "mesh_atlas": self.atlas,
+        buffers = {"insts": self.insts, "scene_info": self.info, "cells": self.grid, "mesh_grids": self.atlas.heads,
                    "profiles": self.profiles, "mods": self.mods}
         out = [{"binding": SCENE_BINDINGS.numbers[name], "resource": {"buffer": b, "offset": 0, "size": b.size}}
                for name, b in buffers.items()]
+        out.append({"binding": SCENE_BINDINGS.numbers["mesh_atlas"], "resource": self.atlas.view})
         if sample:
             out.append({"binding": MATERIAL_BINDINGS.numbers["materials"],
                         "resource": {"buffer": self.materials, "offset": 0, "size": self.materials.size}})

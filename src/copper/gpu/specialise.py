@@ -84,9 +84,10 @@ def _columns(program: Program) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
     return code, ints[:, CODE + 1], program.data[:, COLOR_K + 3] > 0.0, translated
 
 
-# The buffers a kind's WGSL reads besides the instructions: a mesh node's grid, a profile solid's profile.
-# The kinds pipeline binds them where its scene has such a kind; the unrolled shader binds neither.
-DATA_BINDINGS = {"mesh": "mesh_atlas", "extrude": "profiles", "revolve": "profiles"}
+# The bindings a kind's WGSL reads besides the instructions: a mesh node's grids (the atlas texture and its
+# headers), a profile solid's profile. The kinds pipeline binds them where its scene has such a kind; the
+# unrolled shader binds none.
+DATA_BINDINGS = {"mesh": ("mesh_atlas", "mesh_grids"), "extrude": ("profiles",), "revolve": ("profiles",)}
 
 
 def _kinds(data: bool = False) -> dict:
@@ -98,8 +99,8 @@ def _kinds(data: bool = False) -> dict:
 def data_bindings(program: Program) -> set[int]:
     """The binding numbers of the data buffers ``program``'s kinds read (DATA_BINDINGS)."""
     used = set(np.unique(program.data.view(np.int32)[:, CODE]).tolist())
-    return {SCENE_BINDINGS.numbers[DATA_BINDINGS[s.kind]] for s in SPECS.values()
-            if s.kind in DATA_BINDINGS and s.code in used}
+    return {SCENE_BINDINGS.numbers[name] for s in SPECS.values() if s.kind in DATA_BINDINGS and s.code in used
+            for name in DATA_BINDINGS[s.kind]}
 
 
 def _known_flags(program: Program, modified: bool = False) -> bool:

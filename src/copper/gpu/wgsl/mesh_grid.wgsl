@@ -1,33 +1,31 @@
-// A mesh node's field: its distance grid in the shared atlas (copper/gpu/mesh_atlas.py); the twin of
-// copper/sdf/mesh_field.py's sample(). Trilinear inside the grid's box; outside, the length of (distance
-// to the box, value at the box's nearest point): the mesh lies inside the box, so that is a lower bound.
+// A mesh node's field: its distance grid in the shared atlas texture (copper/gpu/mesh_atlas.py); the twin
+// of copper/sdf/mesh_field.py's sample(). Trilinear inside the grid's box (the eight texels read, the
+// weights in f32: a filtering sampler's 8-bit weights would not match the twin); outside, the length of
+// (distance to the box, value at the box's nearest point): the mesh lies inside the box, so that is a
+// lower bound.
 
-{{ mesh_constants }}
-
-fn mesh_sample(at: u32) -> f32 {
-    return bitcast<f32>(mesh_atlas[at]);
-}
-
-// `half`: the grid box's half extents (the box culling reads them too); `atlas_slot`: the grid's header.
+// `half`: the grid box's half extents (the box is centred on the node's origin, and the box culling reads
+// them too); `atlas_slot`: the grid's header in mesh_grids.
 fn sd_mesh(p: vec3f, half: vec3f, atlas_slot: f32) -> f32 {
-    let head = u32(atlas_slot) * MESH_HEADER;
-    let origin = vec3f(mesh_sample(head), mesh_sample(head + 1u), mesh_sample(head + 2u));
-    let cell = mesh_sample(head + 3u);
-    let n = vec3u(mesh_atlas[head + 4u], mesh_atlas[head + 5u], mesh_atlas[head + 6u]);
-    let first = mesh_atlas[head + 7u];
-    let local = (p - origin) / cell;
-    let top = vec3f(n - 1u);
-    let c = clamp(local, vec3f(0.0), top);
+    let head = mesh_grids[u32(atlas_slot)];
+    let cell = bitcast<f32>(head.x);
+    let corner = vec3i(vec3u(head.y & 0xffffu, head.y >> 16u, head.z & 0xffffu));
+    let n = vec3u(head.z >> 16u, head.w & 0xffffu, head.w >> 16u);
+    let local = (p + half) / cell;
+    let c = clamp(local, vec3f(0.0), vec3f(n - 1u));
     let out = (local - c) * cell;
-    let i = min(vec3u(floor(c)), n - 2u);
+    let i = min(vec3u(c), n - 2u);  // (c >= 0: the conversion is floor)
     let t = c - vec3f(i);
-    let sx = n.y * n.z;
-    let base = first + i.x * sx + i.y * n.z + i.z;
-    let c00 = mix(mesh_sample(base), mesh_sample(base + 1u), t.z);
-    let c01 = mix(mesh_sample(base + n.z), mesh_sample(base + n.z + 1u), t.z);
-    let c10 = mix(mesh_sample(base + sx), mesh_sample(base + sx + 1u), t.z);
-    let c11 = mix(mesh_sample(base + sx + n.z), mesh_sample(base + sx + n.z + 1u), t.z);
+    let at = corner + vec3i(i.zyx);  // texel axes: the grid's z, y, x
+    let c00 = mix(mesh_texel(at), mesh_texel(at + vec3i(1, 0, 0)), t.z);
+    let c01 = mix(mesh_texel(at + vec3i(0, 1, 0)), mesh_texel(at + vec3i(1, 1, 0)), t.z);
+    let c10 = mix(mesh_texel(at + vec3i(0, 0, 1)), mesh_texel(at + vec3i(1, 0, 1)), t.z);
+    let c11 = mix(mesh_texel(at + vec3i(0, 1, 1)), mesh_texel(at + vec3i(1, 1, 1)), t.z);
     let g = mix(mix(c00, c01, t.y), mix(c10, c11, t.y), t.x);
     let o = dot(out, out);
     return select(g, sqrt(o + g * g), o > 0.0);
+}
+
+fn mesh_texel(at: vec3i) -> f32 {
+    return textureLoad(mesh_atlas, at, 0).x;
 }
