@@ -130,6 +130,51 @@ def test_gpu_equals_the_numpy_twin_in_a_blended_scene(torus_file, rng):
     assert {n.id for n in copper.Scene.of(two).root.children} <= set(np.unique(frame.ids).tolist())
 
 
+def test_the_atlas_packs_grids_apart_within_the_limit():
+    from copper.gpu.mesh_atlas import pack
+
+    assert pack([(22, 69, 69)], 2048) == ([(0, 0, 0)], (22, 69, 69))  # one grid: its own atlas
+    rng = np.random.default_rng(5)
+    extents = [tuple(int(v) for v in rng.integers(2, 60, 3)) for _ in range(30)]
+    for limit in (128, 256, 2048):
+        corners, size = pack(extents, limit)
+        assert max(size) <= limit and len(corners) == len(extents)
+        boxes = [(np.array(c), np.array(c) + e) for c, e in zip(corners, extents)]
+        assert all((lo >= 0).all() and (hi <= size).all() for lo, hi in boxes)
+        for j, (lo, hi) in enumerate(boxes):  # no two overlap
+            assert not any((np.maximum(lo, lo2) < np.minimum(hi, hi2)).all() for lo2, hi2 in boxes[j + 1:])
+    assert 0.3 < sum(np.prod(e) for e in extents) / np.prod(pack(extents, 2048)[1])  # not mostly empty
+    with pytest.raises(ValueError, match="do not fit"):
+        pack(extents, 64)  # more texels than 64³
+    with pytest.raises(ValueError, match="exceeds the device's 3D texture limit of 40"):
+        pack([(41, 2, 2)], 40)
+
+
+@pytest.mark.parametrize("diagonal", [False, True])
+def test_two_grids_of_different_sizes_each_render_as_their_twin(torus_file, tmp_path, rng, monkeypatch, diagonal):
+    """Two mesh grids of different sizes share the atlas: each is sampled from its own place (as packed, and
+    placed apart along every axis of the texture) as the numpy twin samples it, and the renderer shows both."""
+    from copper.gpu import mesh_atlas
+
+    if diagonal:  # corners offset along all three texel axes, so each axis of a grid's corner is read
+        def diagonal_pack(extents, limit):
+            ends = np.cumsum(np.array([(0, 0, 0), *extents]), axis=0)
+            return [tuple(int(v) for v in c) for c in ends[:-1]], tuple(int(v) for v in ends[-1])
+        monkeypatch.setattr(mesh_atlas, "pack", diagonal_pack)
+    ball_file = tmp_path / "ball.stl"
+    MESHES["box"]().export(ball_file)
+    ring = copper.mesh_shape(torus_file, RES, position=(-0.8, 0, 0))
+    block = copper.mesh_shape(ball_file, 12, position=(1.3, 0.2, 0))
+    assert ring.grid.dims != block.grid.dims
+    scene = copper.union(ring, block)
+    p = np.concatenate([rng.uniform(-1.2, 1.2, (4000, 3)) * np.asarray(n.grid.half) * 1.1 + n.position
+                        for n in (ring, block)])
+    ref = copper.sdf.distance(scene, p)
+    assert np.abs(FieldEvaluator().distances(scene, p) - ref).max() < 1e-4
+    frame = copper.render(copper.Scene.of(scene), (64, 48), frame=True)
+    assert {n.id for n in copper.Scene.of(scene).root.children} <= set(np.unique(frame.ids).tolist())
+
+
 def test_export_of_an_imported_mesh_is_watertight_and_close(torus_file):
     from scipy.spatial import cKDTree
 
