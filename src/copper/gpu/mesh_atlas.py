@@ -20,10 +20,15 @@ import numpy as np
 import wgpu
 
 from ..scene import MeshGrid
+from ..scene.mesh_grid import PAD
 from ..sdf.mesh_field import SPEC
 from .program import CODE, P0, Program
 
 TEXEL_BYTES = 4  # r32float
+
+
+def wgsl_definitions() -> dict[str, str]:
+    return {"mesh_constants": f"const MESH_PAD: f32 = {PAD:.1f};  // cells between a mesh's box and its grid's"}
 
 
 def assign(program: Program) -> list[MeshGrid]:

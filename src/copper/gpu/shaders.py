@@ -13,7 +13,7 @@ import functools
 import re
 from importlib import resources
 
-from . import layout, modifier_records, profile_buffer, program
+from . import layout, mesh_atlas, modifier_records, profile_buffer, program
 
 _INCLUDE = re.compile(r'^[ \t]*#include\s+"([\w.]+)"((?:[ \t]+\w+=\w+)*)[ \t]*$', re.MULTILINE)
 _VALUE = re.compile(r"\{\{\s*(\w+)\s*\}\}")
@@ -44,7 +44,8 @@ def _read(name: str) -> str:
 
 def definitions() -> dict[str, str]:
     """Every generated declaration the templates may name, by name."""
-    return {**program.wgsl_definitions(), **profile_buffer.wgsl_definitions(), **modifier_records.wgsl_definitions(),
+    return {**program.wgsl_definitions(), **mesh_atlas.wgsl_definitions(), **profile_buffer.wgsl_definitions(),
+            **modifier_records.wgsl_definitions(),
             **{n: s.wgsl() for n, s in layout.STRUCTS.items()},
             **{n: b.wgsl() for n, b in layout.BINDINGS.items()}}
 
