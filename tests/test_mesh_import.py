@@ -175,6 +175,29 @@ def test_two_grids_of_different_sizes_each_render_as_their_twin(torus_file, tmp_
     assert {n.id for n in copper.Scene.of(scene).root.children} <= set(np.unique(frame.ids).tolist())
 
 
+def test_an_edit_that_adds_or_removes_a_grid_rewrites_the_atlas(torus_file, tmp_path):
+    """Adding a mesh node of another grid to a drawn scene (a patch) packs both grids; the renderer binds the
+    new atlas and draws the node; removing the first leaves only the second."""
+    from copper.gpu.renderer import Renderer
+
+    box_file = tmp_path / "block.stl"
+    MESHES["box"]().export(box_file)
+    scene = copper.Scene.of(copper.union(copper.mesh_shape(torus_file, RES, position=(-0.8, 0, 0)),
+                                         copper.sphere(0.3, position=(0, 1.5, 0))))
+    ring = scene.root.children[0]
+    r = Renderer()
+    r.render(scene, (48, 32))
+    assert r.scene.atlas.grids == [ring.grid]
+    block = scene.add(copper.mesh_shape(box_file, 12, position=(1.3, 0.2, 0)))
+    frame = r.render(scene, (48, 32))
+    assert r.scene.atlas.grids == [ring.grid, block.grid] and r.scene.last_update == "patched"
+    assert {ring.id, block.id} <= set(np.unique(frame.ids).tolist())
+    scene.remove(ring)
+    frame = r.render(scene, (48, 32))
+    assert r.scene.atlas.grids == [block.grid] and ring.id not in np.unique(frame.ids)
+    assert block.id in np.unique(frame.ids)
+
+
 def test_export_of_an_imported_mesh_is_watertight_and_close(torus_file):
     from scipy.spatial import cKDTree
 
