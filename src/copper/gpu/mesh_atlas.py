@@ -8,8 +8,10 @@ the texture's z, shelves along its y within a layer, grids side by side along it
 tallest first; the side of the layers is the one of a few candidates that gives the smallest atlas, within
 the device's ``maxTextureDimension3D``. A single grid is its own atlas, with no texel to spare.
 
-The header (``HEAD``): x the cell's edge (f32 bits), y the corner's texel x | y << 16, z the corner's
-texel z | samples along the grid's x << 16, w samples along y | along z << 16.
+The header, one vec4u: x the corner's texel x | y << 16, y its texel z | samples along the grid's x << 16,
+z samples along y | along z << 16, w the grid's ``reach`` (f32 bits): the cells from its box beyond which
+the field is the distance to the box plus PAD cells (see ``reach``). The cell's edge is the instruction's
+half extents over the samples: the grid is centred on the node's origin.
 """
 
 from __future__ import annotations
@@ -94,12 +96,22 @@ def _shelves(extents, side: int) -> list[tuple[int, int, int]]:
     return corners
 
 
+def reach(grid: MeshGrid) -> float:
+    """Cells from the grid's box beyond which its field outside the box, max(d + PAD, sqrt(d² + g²)) (d the
+    distance to the box, g the value at its nearest point, in cells), is d + PAD for any g on the box: past
+    (G² - PAD²) / (2 PAD), G the largest |value| on the grid's faces, (d + PAD)² > d² + G². With a margin, so
+    that float rounding does not matter; 0 where G <= PAD."""
+    v = np.abs(grid.values)
+    g = max(float(v[[0, -1]].max()), float(v[:, [0, -1]].max()), float(v[:, :, [0, -1]].max())) / grid.cell
+    return max(0.0, (g * g - PAD * PAD) / (2 * PAD)) * (1 + 1e-3) + 1e-3
+
+
 def heads(grids: list[MeshGrid], corners: list[tuple[int, int, int]]) -> np.ndarray:
     """The grids' headers, (max(len, 1), 4) uint32 (see the module's docstring)."""
     out = np.zeros((max(len(grids), 1), 4), np.uint32)
     for j, (g, (cx, cy, cz)) in enumerate(zip(grids, corners)):
         nx, ny, nz = g.dims
-        out[j] = [np.float32(g.cell).view(np.uint32), cx | cy << 16, cz | nx << 16, ny | nz << 16]
+        out[j] = [cx | cy << 16, cz | nx << 16, ny | nz << 16, np.float32(reach(g)).view(np.uint32)]
     return out
 
 

@@ -455,10 +455,11 @@ def winding_numbers(tri: np.ndarray, points: np.ndarray, report=lambda f: None) 
 # -- sampling: the twin of sd_mesh -----------------------------------------------------------------------
 
 def sample(grid: MeshGrid, q: np.ndarray) -> np.ndarray:
-    """The grid's field at local points ``q`` (N, 3): trilinear inside its box; outside, the distance to the
-    box plus PAD cells, a lower bound: the mesh lies inside the box shrunk by PAD cells, and outside a box
-    the distance to it shrunk by m is at least the distance to it plus m (|a + m e| >= |a| + m for a >= 0
-    and e the indicator of a's non-zero components, since |a|_1 >= |a|)."""
+    """The grid's field at local points ``q`` (N, 3): trilinear inside its box; outside, the larger of two
+    lower bounds, the length of (distance d to the box, value g at its nearest point: the mesh lies inside
+    the box) and d + PAD cells (it lies inside the box shrunk by PAD cells, and outside a box the distance
+    to it shrunk by m is at least the distance to it plus m: |a + m e| >= |a| + m for a >= 0 and e the
+    indicator of a's non-zero components, since |a|_1 >= |a|)."""
     origin, h = np.asarray(grid.origin), grid.cell
     n = np.array(grid.dims)
     local = (q - origin) / h
@@ -474,7 +475,7 @@ def sample(grid: MeshGrid, q: np.ndarray) -> np.ndarray:
                 wgt = (np.where(dx, t[:, 0], 1 - t[:, 0]) * np.where(dy, t[:, 1], 1 - t[:, 1])
                        * np.where(dz, t[:, 2], 1 - t[:, 2]))
                 g += wgt * v[i[:, 0] + dx, i[:, 1] + dy, i[:, 2] + dz]
-    return np.where(out > 0, out + PAD * h, g)
+    return np.where(out > 0, np.maximum(out + PAD * h, np.sqrt(out * out + g * g)), g)
 
 
 def import_mesh(path, resolution: int, progress: Progress | None = None, cancel=None,

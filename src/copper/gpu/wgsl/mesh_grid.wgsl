@@ -1,22 +1,24 @@
 // A mesh node's field: its distance grid in the shared atlas texture (copper/gpu/mesh_atlas.py); the twin
 // of copper/sdf/mesh_field.py's sample(). Trilinear inside the grid's box (the eight texels read, the
-// weights in f32: a filtering sampler's 8-bit weights would not match the twin). Outside, the distance to
-// the box plus MESH_PAD cells, with no texel read: the mesh lies inside the box shrunk by MESH_PAD cells,
-// and outside a box the distance to it shrunk by m is at least the distance to it plus m.
+// weights in f32: a filtering sampler's 8-bit weights would not match the twin). Outside, the larger of two
+// lower bounds: the length of (distance to the box, value g at the box's nearest point), and the distance
+// to the box plus MESH_PAD cells (the mesh lies inside the box shrunk by that). Beyond the grid's `reach`
+// (cells from the box: its header's w) the second is the larger whatever g is, so no texel is read there.
 
 {{ mesh_constants }}
 
+// `half`: the grid box's half extents (the box is centred on the node's origin, and the box culling reads
+// them too); `atlas_slot`: the grid's header in mesh_grids.
 fn sd_mesh(p: vec3f, half: vec3f, atlas_slot: f32) -> f32 {
     let head = mesh_grids[u32(atlas_slot)];
-    let cell = bitcast<f32>(head.x);
-    let corner = vec3i(vec3u(head.y & 0xffffu, head.y >> 16u, head.z & 0xffffu));
-    let n = vec3u(head.z >> 16u, head.w & 0xffffu, head.w >> 16u);
+    let corner = vec3i(vec3u(head.x & 0xffffu, head.x >> 16u, head.y & 0xffffu));
+    let n = vec3u(head.y >> 16u, head.z & 0xffffu, head.z >> 16u);
+    let cell = 2.0 * half.x / f32(n.x - 1u);
     let local = (p + half) / cell;
     let c = clamp(local, vec3f(0.0), vec3f(n - 1u));
-    let out = (local - c) * cell;
-    let o = dot(out, out);
-    if (o > 0.0) {
-        return sqrt(o) + MESH_PAD * cell;
+    let out = length(local - c);  // cells outside the box
+    if (out > bitcast<f32>(head.w)) {
+        return (out + MESH_PAD) * cell;
     }
     let i = min(vec3u(c), n - 2u);  // (c >= 0: the conversion is floor)
     let t = c - vec3f(i);
@@ -25,7 +27,9 @@ fn sd_mesh(p: vec3f, half: vec3f, atlas_slot: f32) -> f32 {
     let c01 = mix(mesh_texel(at + vec3i(0, 1, 0)), mesh_texel(at + vec3i(1, 1, 0)), t.z);
     let c10 = mix(mesh_texel(at + vec3i(0, 0, 1)), mesh_texel(at + vec3i(1, 0, 1)), t.z);
     let c11 = mix(mesh_texel(at + vec3i(0, 1, 1)), mesh_texel(at + vec3i(1, 1, 1)), t.z);
-    return mix(mix(c00, c01, t.y), mix(c10, c11, t.y), t.x);
+    let g = mix(mix(c00, c01, t.y), mix(c10, c11, t.y), t.x);
+    let o = out * cell;
+    return select(g, max(o + MESH_PAD * cell, sqrt(o * o + g * g)), out > 0.0);
 }
 
 fn mesh_texel(at: vec3i) -> f32 {
