@@ -106,6 +106,9 @@ def test_far_field_is_a_lower_bound_and_outside_the_box_too(rng):
     assert np.all(v[far] <= d[far] + 1e-6)  # sphere tracing never steps past the surface
     box = np.linalg.norm(np.maximum(np.abs(q) - np.asarray(grid.half), 0), axis=1)
     assert np.all(v[box > 0] >= box[box > 0] - 1e-9)  # and the box culling stays exact
+    out = box > 0  # outside the box: at least the box's distance plus the margin of PAD cells
+    assert np.all(v[out] >= box[out] + mesh_grid.PAD * grid.cell - 1e-9)
+    assert np.any(v[out] > box[out] + mesh_grid.PAD * grid.cell + 0.1 * grid.cell)  # near it, more
 
 
 @pytest.fixture
