@@ -97,10 +97,10 @@ def _shelves(extents, side: int) -> list[tuple[int, int, int]]:
 
 
 def reach(grid: MeshGrid) -> float:
-    """Cells from the grid's box beyond which its field outside the box, max(d + PAD, sqrt(d² + g²)) (d the
-    distance to the box, g the value at its nearest point, in cells), is d + PAD for any g on the box: past
-    (G² - PAD²) / (2 PAD), G the largest |value| on the grid's faces, (d + PAD)² > d² + G². With a margin, so
-    that float rounding does not matter; 0 where G <= PAD."""
+    """Cells from the grid's box beyond which its field outside the box, max(d + PAD, sqrt(d² + b²)) (d the
+    distance to the box, b at most the largest value G on the grid's faces, in cells), is d + PAD: past
+    (G² - PAD²) / (2 PAD), (d + PAD)² > d² + G². With a margin, so that float rounding does not matter; 0
+    where G <= PAD."""
     v = np.abs(grid.values)
     g = max(float(v[[0, -1]].max()), float(v[:, [0, -1]].max()), float(v[:, :, [0, -1]].max())) / grid.cell
     return max(0.0, (g * g - PAD * PAD) / (2 * PAD)) * (1 + 1e-3) + 1e-3

@@ -456,18 +456,23 @@ def winding_numbers(tri: np.ndarray, points: np.ndarray, report=lambda f: None) 
 
 def sample(grid: MeshGrid, q: np.ndarray) -> np.ndarray:
     """The grid's field at local points ``q`` (N, 3): trilinear inside its box; outside, the larger of two
-    lower bounds, the length of (distance d to the box, value g at its nearest point: the mesh lies inside
-    the box) and d + PAD cells (it lies inside the box shrunk by PAD cells, and outside a box the distance
-    to it shrunk by m is at least the distance to it plus m: |a + m e| >= |a| + m for a >= 0 and e the
-    indicator of a's non-zero components, since |a|_1 >= |a|)."""
+    lower bounds. One is the length of (distance d to the box, a bound b of the distance at the box's
+    nearest point c): the mesh lies inside the convex box, so every path to it from outside passes c at a
+    right angle or more; b is the value of the sample s nearest to c less |c - s| (distances are
+    1-Lipschitz and the samples are exact or lower bounds). The other is d + PAD cells: the mesh lies inside
+    the box shrunk by PAD cells, and outside a box the distance to it shrunk by m is at least the distance
+    to it plus m (|a + m e| >= |a| + m for a >= 0 and e the indicator of a's non-zero components, since
+    |a|_1 >= |a|)."""
     origin, h = np.asarray(grid.origin), grid.cell
     n = np.array(grid.dims)
+    v = grid.values
     local = (q - origin) / h
     c = np.clip(local, 0, n - 1)
     out = np.sqrt(np.sum(((local - c) * h) ** 2, axis=1))
+    s = np.rint(c).astype(np.int64)  # (rounding half to even, as WGSL's round)
+    b = np.maximum(v[s[:, 0], s[:, 1], s[:, 2]] - np.sqrt(np.sum(((c - s) * h) ** 2, axis=1)), 0)
     i = np.clip(np.floor(c).astype(np.int64), 0, n - 2)
     t = c - i
-    v = grid.values
     g = np.zeros(len(q))
     for dx in (0, 1):
         for dy in (0, 1):
@@ -475,7 +480,7 @@ def sample(grid: MeshGrid, q: np.ndarray) -> np.ndarray:
                 wgt = (np.where(dx, t[:, 0], 1 - t[:, 0]) * np.where(dy, t[:, 1], 1 - t[:, 1])
                        * np.where(dz, t[:, 2], 1 - t[:, 2]))
                 g += wgt * v[i[:, 0] + dx, i[:, 1] + dy, i[:, 2] + dz]
-    return np.where(out > 0, np.maximum(out + PAD * h, np.sqrt(out * out + g * g)), g)
+    return np.where(out > 0, np.maximum(out + PAD * h, np.sqrt(out * out + b * b)), g)
 
 
 def import_mesh(path, resolution: int, progress: Progress | None = None, cancel=None,

@@ -1,9 +1,10 @@
 // A mesh node's field: its distance grid in the shared atlas texture (copper/gpu/mesh_atlas.py); the twin
 // of copper/sdf/mesh_field.py's sample(). Trilinear inside the grid's box (the eight texels read, the
 // weights in f32: a filtering sampler's 8-bit weights would not match the twin). Outside, the larger of two
-// lower bounds: the length of (distance to the box, value g at the box's nearest point), and the distance
-// to the box plus MESH_PAD cells (the mesh lies inside the box shrunk by that). Beyond the grid's `reach`
-// (cells from the box: its header's w) the second is the larger whatever g is, so no texel is read there.
+// lower bounds, with at most one texel read: the length of (distance to the box, a bound of the distance
+// at the box's nearest point from its nearest sample), and the distance to the box plus MESH_PAD cells
+// (the mesh lies inside the box shrunk by that). Beyond the grid's `reach` (cells from the box: its
+// header's w) the second is the larger whatever the sample, so no texel is read there.
 
 {{ mesh_constants }}
 
@@ -20,6 +21,12 @@ fn sd_mesh(p: vec3f, half: vec3f, atlas_slot: f32) -> f32 {
     if (out > bitcast<f32>(head.w)) {
         return (out + MESH_PAD) * cell;
     }
+    if (out > 0.0) {  // the sample s nearest to c: the distance at c is at least its value less |c - s|
+        let s = vec3u(round(c));
+        let g = max(mesh_texel(corner + vec3i(s.zyx)) - length(c - vec3f(s)) * cell, 0.0);
+        let o = out * cell;
+        return max(o + MESH_PAD * cell, sqrt(o * o + g * g));
+    }
     let i = min(vec3u(c), n - 2u);  // (c >= 0: the conversion is floor)
     let t = c - vec3f(i);
     let at = corner + vec3i(i.zyx);  // texel axes: the grid's z, y, x
@@ -27,9 +34,7 @@ fn sd_mesh(p: vec3f, half: vec3f, atlas_slot: f32) -> f32 {
     let c01 = mix(mesh_texel(at + vec3i(0, 1, 0)), mesh_texel(at + vec3i(1, 1, 0)), t.z);
     let c10 = mix(mesh_texel(at + vec3i(0, 0, 1)), mesh_texel(at + vec3i(1, 0, 1)), t.z);
     let c11 = mix(mesh_texel(at + vec3i(0, 1, 1)), mesh_texel(at + vec3i(1, 1, 1)), t.z);
-    let g = mix(mix(c00, c01, t.y), mix(c10, c11, t.y), t.x);
-    let o = out * cell;
-    return select(g, max(o + MESH_PAD * cell, sqrt(o * o + g * g)), out > 0.0);
+    return mix(mix(c00, c01, t.y), mix(c10, c11, t.y), t.x);
 }
 
 fn mesh_texel(at: vec3i) -> f32 {
