@@ -66,7 +66,7 @@ def pack(extents: list[tuple[int, int, int]], limit: int) -> tuple[list[tuple[in
     volume = sum(math.prod(e) for e in extents)
     widest = max(max(e[0], e[1]) for e in extents)
     best = None
-    for side in sorted({widest, max(widest, math.ceil(volume ** (1 / 3))), max(widest, 2 * widest), limit}):
+    for side in sorted({widest, max(widest, math.ceil(volume ** (1 / 3))), 2 * widest, limit}):
         if side > limit:
             continue
         placed = _shelves(extents, side)
@@ -129,8 +129,7 @@ class Atlas:
 
     def _texture(self, size) -> wgpu.GPUTexture:
         return self.device.create_texture(size=size, dimension="3d", format=wgpu.TextureFormat.r32float,
-                                          usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST
-                                          | wgpu.TextureUsage.COPY_SRC)
+                                          usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST)
 
     def _heads(self, data: np.ndarray) -> wgpu.GPUBuffer:
         return self.device.create_buffer_with_data(data=data, usage=wgpu.BufferUsage.STORAGE)
