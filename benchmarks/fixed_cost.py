@@ -5,6 +5,8 @@ row (copper.bench.timing: GPU timestamps around the pass where the adapter has t
     python benchmarks/fixed_cost.py [--sizes 640x360,1280x800] [--cases row:1:off,row:1:on]
         [--modes copper,seed-compute,original] [--rounds 5] [--frames 5]
 
+A mode copper:fused or copper:split forces Copper's frame to one fused pass or to the plain pass and the
+listed tiles (copper alone: its measured choice); the ratios are to the first copper mode named.
 A case is scene:N:floor. Per mode: the median over rounds of each round's median frame (ms), the least and
 the most of those, and Copper's ratio to each other mode within each round (median, least, most). Copper's
 own parts, where its renderer has them: the plain pass alone (the sky and the floor, every pixel) and the
@@ -44,7 +46,7 @@ def parts(renderer, size):
         cp.set_bind_group(0, renderer._bind_group(pipeline))
         cp.dispatch_workgroups_indirect(renderer.tiles, 4 * (n + 1))
         cp.end()
-    return {"copper: plain pass": plain, "copper: listed tiles": listed}
+    return {"plain pass": plain, "listed tiles": listed}
 
 
 def main() -> None:
@@ -56,7 +58,10 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=5)
     a = ap.parse_args()
     names = a.modes.split(",")
-    modes = {name: make(name, None) for name in names}
+    modes = {name: make(name.split(":")[0], None) for name in names}
+    for name, mode in modes.items():  # copper:fused and copper:split force a frame's passes
+        if ":" in name:
+            mode.renderer.fused = name.split(":")[1] == "fused"
     device = next(iter(modes.values())).renderer.device
     print(f"device: {device.adapter.info['device']}; rounds {a.rounds} x {a.frames} frames")
     for size in (tuple(int(v) for v in s.split("x")) for s in a.sizes.split(",")):
@@ -68,9 +73,10 @@ def main() -> None:
                 mode.prepare(scene, size)
                 encodes[name] = mode.encode
             drawn = None
-            if "copper" in modes:
-                r = modes["copper"].renderer
-                drawn = r.specialiser.variant(r.active_pipeline()) or "interp"
+            ref = next((name for name in modes if name.startswith("copper")), None)  # the ratios' reference
+            if ref is not None:
+                r = modes[ref].renderer
+                drawn = r.drawn_by()
                 encodes.update(parts(r, size))
             times = {name: [] for name in encodes}
             methods = set()
@@ -85,9 +91,9 @@ def main() -> None:
             for name, ms in times.items():
                 ms = np.array(ms)
                 line = f"  {name:>22}: {np.median(ms):8.3f} ms (least {ms.min():8.3f}, most {ms.max():8.3f})"
-                if "copper" in times and name in modes and name != "copper":
-                    ratio = ms / np.array(times["copper"])  # > 1: copper is faster
-                    line += (f"   copper {np.median(ratio):5.2f}x its speed "
+                if ref is not None and name in modes and name != ref:
+                    ratio = ms / np.array(times[ref])  # > 1: copper is faster
+                    line += (f"   {ref} {np.median(ratio):5.2f}x its speed "
                              f"(rounds {ratio.min():.2f} to {ratio.max():.2f})")
                 print(line)
 

@@ -236,3 +236,39 @@ def test_the_pixels_away_from_the_scene_are_drawn_without_it_and_alike(floor, pl
         assert 4 < _listed_tiles(plain) < (0.4 if floor else 0.2) * tiles
     if floor:  # and the floor is there, lit, where no tile is listed
         assert (a.ids == 0).mean() > 0.3
+
+
+@pytest.mark.parametrize("floor", [False, True])
+def test_a_fused_frame_is_the_split_frame_in_one_pass(floor, plain_and_every):
+    # the scene of the test above, drawn by one fused pass: every pixel runs plain's code and, where it
+    # needs the scene, the scene's; no tile is listed (its buffer is never cleared nor written)
+    s = Scene(Group(children=[copper.sphere(0.5, position=(-1, 0, 0), id=3),
+                              copper.box((0.4, 0.4, 0.4), position=(1.2, -0.6, 0), id=4)]),
+              floor=floor, camera=Camera(target=(0, 0, 0), yaw=30, pitch=25, distance=9, fov=50))
+    s.render.floor_height, s.render.shadows, s.render.ambient_occlusion = -1.0, True, 1.0
+    size = (96, 64)
+    split, fused = plain_and_every[0], Renderer(accelerate=False, fused=True)
+    for selected in (frozenset(), frozenset({3})):
+        a, b = (r.render(s, size, selected=selected, samples=3) for r in (split, fused))
+        assert fused.drawn_by() == "interp fused" and split.drawn_by() == "interp"
+        assert _listed_tiles(split) > 4 and _listed_tiles(fused) == 0
+        assert (a.ids == b.ids).all() and set(np.unique(a.ids)) == ({-1, 0, 3, 4} if floor else {-1, 3, 4})
+        assert np.abs(a.color.astype(int) - b.color.astype(int)).max() <= 1
+        assert np.array_equal(a.depth, b.depth)
+
+
+def test_the_fused_pass_draws_where_it_wins_the_race_of_short_frames(monkeypatch):
+    scene = Scene(Group(children=[copper.sphere(1, id=7)]), camera=Camera(distance=6))
+    raced = []
+    monkeypatch.setattr(Renderer, "_race_frames", lambda self, split, fused: raced.append(fused) or True)
+    monkeypatch.setattr(Renderer, "FUSE_SECONDS", 0.0)  # no frame is short enough: never raced, never built
+    r = Renderer()
+    r.render(scene, (64, 48))
+    assert r.settle() and r.drawn_by() == "unrolled" and not raced
+    assert all(e.twin is None for e in r.specialiser.entries.values())
+    monkeypatch.setattr(Renderer, "FUSE_SECONDS", 10.0)  # every frame is: its twin built and raced, once
+    r.render(scene, (48, 32))  # (a size of its own)
+    assert r.settle() and r.drawn_by() == "unrolled fused" and len(raced) == 1
+    assert r.specialiser.is_fused(raced[0]) and r.specialiser.variant(raced[0]) == "unrolled"
+    frame = r.render(scene, (48, 32))
+    assert len(raced) == 1 and (frame.ids == 7).mean() > 0.05

@@ -160,9 +160,11 @@ class Renderer:
     their mean into the colour target."""
 
     def __init__(self, device: wgpu.GPUDevice | None = None, accelerate: bool = True, count: bool = False,
-                 shade: bool = True):
+                 shade: bool = True, fused: bool | None = None):
         """``count``: the benchmark's counting build, whose depth image holds the primitives each pixel
-        evaluated instead of the depth. ``shade`` False: the march alone (the benchmark's split)."""
+        evaluated instead of the depth. ``shade`` False: the march alone (the benchmark's split).
+        ``fused``: whether a frame is one fused pass (True) or the plain pass and the listed tiles (False);
+        None: measured per pipeline and size (:meth:`_fuses`), and never for the brute-force reference."""
         self.device = device or default_device()
         self.scene = SceneBuffers(self.device, cull=accelerate, grid=True)
         render_constants = {"COUNT_EVALUATIONS": float(count), "SHADE": float(shade)}
@@ -177,6 +179,12 @@ class Renderer:
             "module": module, "entry_point": "render", "constants": {**self.scene.constants, **render_constants}})
         self.resolver = self.device.create_compute_pipeline(layout="auto", compute={
             "module": module, "entry_point": "resolve"})
+        self._module, self._constants = module, {**self.scene.constants, **render_constants}
+        if fused not in (None, True, False):
+            raise ValueError(f"fused must be None, True or False, got {fused!r}")
+        self.fused = fused
+        self._twin: wgpu.GPUComputePipeline | None = None  # the interpreter's fused pipeline, once asked for
+        self._fuses_now: dict[tuple, bool] = {}  # per (pipeline, size): whether its fused twin draws
         # small scenes draw with a pipeline specialised to their structure once one is built and measured
         # faster (copper.gpu.specialise); the brute-force reference always interprets
         self.specialiser = Specialiser(self.device, render_constants, self._warm, self._race, interpreter={
@@ -217,12 +225,19 @@ class Renderer:
             return [uniform, entry("sum_prev", sums[parity].create_view()), color]
         plain = any(pipeline is p for p in self.plains.values())
         scene = [] if plain else self.scene.entries()  # (plain has no scene)
-        if pipeline is not self.pipeline and not plain:
+        if pipeline is not self.pipeline and pipeline is not self._twin and not plain:
             scene = self.specialiser.bind_entries(pipeline, scene)
+        # (a fused pipeline reads no tiles)
+        tile = [] if self._is_fused(pipeline) else [
+            entry("tiles" if plain else "listed", {"buffer": tiles, "offset": 0, "size": tiles.size})]
         return [*scene, uniform, color, entry("sum_prev", sums[1 - parity].create_view()),
                 entry("sum_next", sums[parity].create_view()),
                 entry("out_depth", targets["depth"].create_view()), entry("out_id", targets["ids"].create_view()),
-                entry("tiles" if plain else "listed", {"buffer": tiles, "offset": 0, "size": tiles.size})]
+                *tile]
+
+    def _is_fused(self, pipeline) -> bool:
+        return pipeline is not None and (pipeline is self._twin or (
+            self.specialiser is not None and self.specialiser.is_fused(pipeline)))
 
     def _bind_group(self, pipeline):
         key = (self.scene.generation, self.size)
@@ -276,21 +291,31 @@ class Renderer:
 
     def encode(self, encoder: wgpu.GPUCommandEncoder, timestamp_writes=None) -> None:
         """Record the sample into ``encoder`` (after :meth:`update`): every pixel without the scene, then the
-        tiles that need it, then, where something is selected, the resolve with its outline."""
-        pipeline = self.active_pipeline()
+        tiles that need it (or both in one fused pass), then, where something is selected, the resolve with
+        its outline."""
+        self._record(encoder, self.drawing_pipeline(), timestamp_writes)
+
+    def _record(self, encoder: wgpu.GPUCommandEncoder, pipeline, timestamp_writes=None) -> None:
         w, h = self.size
         kw = {"timestamp_writes": timestamp_writes} if timestamp_writes else {}
         groups = (-(-w // WORKGROUP), -(-h // WORKGROUP), 1)
-        plain = self.plain_pipeline()
-        n = _tile_total(self.size)
-        encoder.clear_buffer(self.tiles, 0, 4 * (n + 3))  # no tile listed: the flags, count, dispatch x and y
+        fused = self._is_fused(pipeline)
+        if not fused:
+            n = _tile_total(self.size)
+            encoder.clear_buffer(self.tiles, 0, 4 * (n + 3))  # no tile listed: the flags, count, dispatch x, y
         cp = encoder.begin_compute_pass(**kw)
-        cp.set_pipeline(plain)
-        cp.set_bind_group(0, self._bind_group(plain))
-        cp.dispatch_workgroups(*groups)
-        cp.set_pipeline(pipeline)
-        cp.set_bind_group(0, self._bind_group(pipeline))
-        cp.dispatch_workgroups_indirect(self.tiles, 4 * (n + 1))
+        if fused:
+            cp.set_pipeline(pipeline)
+            cp.set_bind_group(0, self._bind_group(pipeline))
+            cp.dispatch_workgroups(*groups)
+        else:
+            plain = self.plain_pipeline()
+            cp.set_pipeline(plain)
+            cp.set_bind_group(0, self._bind_group(plain))
+            cp.dispatch_workgroups(*groups)
+            cp.set_pipeline(pipeline)
+            cp.set_bind_group(0, self._bind_group(pipeline))
+            cp.dispatch_workgroups_indirect(self.tiles, 4 * (n + 1))
         if self._params_now is None or self._params_now["flags"] & FLAG_OUTLINE:
             cp.set_pipeline(self.resolver)
             cp.set_bind_group(0, self._bind_group(self.resolver))
@@ -302,15 +327,62 @@ class Renderer:
         return self.plains[self._params_now is None or bool(self._params_now["flags"] & FLAG_FLOOR)]
 
     def active_pipeline(self):
-        """The pipeline the next frame draws with: the scene's specialised one where it is built and
-        faster, else the interpreter."""
+        """The pipeline the next frame draws the scene with: the scene's specialised one where it is built
+        and faster, else the interpreter."""
         special = self.specialiser.pipeline() if self.specialiser is not None else None
         return special or self.pipeline
 
+    def drawing_pipeline(self, timeout: float | None = 0.0):
+        """The active pipeline, or its fused twin where that draws the frame faster (or ``fused`` says).
+
+        Measured per pipeline and frame size, without ``fused``: a frame of the split is drawn and timed
+        once; where it takes at most FUSE_SECONDS, the twin is built in the background (only a specialised
+        pipeline's: the interpreter's would be compiled here) and raced against it (:meth:`_race_frames`)
+        once it is built; ``timeout``: seconds to wait for that build (settle's)."""
+        base = self.active_pipeline()
+        if self.fused is False or not self.targets:
+            return base
+        if self.fused:
+            return self._twin_of(base, timeout) or base
+        key = (id(base), self.size)
+        state = self._fuses_now.get(key)
+        if state is None:
+            if len(self._fuses_now) > 64:
+                self._fuses_now = {}
+            # (timed again where the first draw, which may have compiled, was not far over)
+            cheap = base is not self.pipeline and self._draw(base) <= 10 * self.FUSE_SECONDS
+            cheap = cheap and self._draw(base) <= self.FUSE_SECONDS
+            state = self._fuses_now[key] = "race" if cheap else False
+        if state == "race":
+            twin = self._twin_of(base, timeout)
+            if twin is None:
+                return base
+            state = self._fuses_now[key] = self._race_frames(base, twin)
+        return self._twin_of(base) if state else base
+
+    def drawn_by(self) -> str:
+        """What draws the next frame: 'interp', 'kinds' or 'unrolled', with ' fused' where one pass does."""
+        pipeline = self.drawing_pipeline()
+        name = (self.specialiser.variant(pipeline) if self.specialiser is not None else None) or "interp"
+        return name + (" fused" if self._is_fused(pipeline) else "")
+
+    def _twin_of(self, pipeline, timeout: float | None = 0.0):
+        """The fused twin of ``pipeline``: a specialised pipeline's once it is built (its build started on
+        the worker thread; ``timeout`` as Specialiser.twin's); the interpreter's, built here at once."""
+        if pipeline is self.pipeline:
+            if self._twin is None:
+                self._twin = self.device.create_compute_pipeline(layout="auto", compute={
+                    "module": self._module, "entry_point": "fused", "constants": self._constants})
+            return self._twin
+        return self.specialiser.twin(pipeline, build=True, timeout=timeout)
+
     def settle(self, timeout: float | None = None) -> bool:
-        """Wait until the current scene's specialised pipeline is built and measured (what the benchmark
-        does before it times frames; the modeler never waits). True if it draws the next frames."""
-        return self.specialiser is not None and self.specialiser.settle(timeout) is not None
+        """Wait until the current scene's specialised pipeline, and its fused twin where that is raced, are
+        built and measured (what the benchmark does before it times frames; the modeler never waits). True
+        if the specialised pipeline draws the next frames."""
+        special = self.specialiser is not None and self.specialiser.settle(timeout) is not None
+        self.drawing_pipeline(timeout)
+        return special
 
     # the size at which a ready specialised pipeline is timed against the interpreter: small enough to
     # cost a fraction of a frame, large enough to hold the scene's view
@@ -318,6 +390,9 @@ class Renderer:
     RACE_ROUNDS = 5
     RACE_SECONDS = 0.005  # what each timing of the race should take, by repeating the frame ...
     RACE_REPEAT = 64  # ... at most this many times (one submission)
+    # a frame drawn split in at most this long races its fused twin (drawing_pipeline): longer, the pass
+    # and the clear that the fused pass saves (tens of microseconds on a GPU) are under 2 % of it
+    FUSE_SECONDS = 0.002
 
     def _race(self, special, base=None) -> bool:
         """Whether ``special`` draws the current scene faster than ``base`` (None: the interpreter): a few
@@ -346,6 +421,35 @@ class Renderer:
         # median of five still picked the slower one under a load of 9 (docs/performance.md)
         return min(times[1]) < min(times[0])
 
+    def _race_frames(self, split, fused) -> bool:
+        """Whether a frame drawn by ``fused`` (one pass) takes less than one drawn by ``split`` (the plain
+        pass, the clear of its tiles and the listed tiles), both whole frames of the current scene and
+        view at the frame's own size, into the frame's own targets (drawing a frame again leaves them as
+        they were: it reads one sum and writes the other). What the fused pass saves is a pass and a
+        clear, tens of microseconds on a GPU, so only a frame that takes at most RACE_SECONDS is raced
+        (each timing repeats it to about RACE_SECONDS, as :meth:`_race` does); a longer one keeps the
+        split, whose saving (the scene's code only where it is needed) then counts for more."""
+        draw = self._draw
+        draw(fused)  # warmed up (split was: it was timed to get here)
+        once = draw(split)
+        repeat = int(min(self.RACE_REPEAT, max(1, self.RACE_SECONDS // max(once, 1e-6))))
+        times = [[], []]
+        for r in range(self.RACE_ROUNDS):
+            for j in (0, 1) if r % 2 else (1, 0):
+                times[j].append(draw((split, fused)[j], repeat))
+        return min(times[1]) < min(times[0])
+
+    def _draw(self, pipeline, repeat: int = 1) -> float:
+        """Seconds to draw the current frame ``repeat`` times with ``pipeline`` (split or fused) in one
+        submission, into the frame's own targets, with the submit and the wait."""
+        t0 = time.perf_counter()
+        enc = self.device.create_command_encoder()
+        for _ in range(repeat):
+            self._record(enc, pipeline)
+        self.device.queue.submit([enc.finish()])
+        read_texture(self.device, self.targets["ids"], (0, 0), (1, 1))  # returns once the frames are done
+        return time.perf_counter() - t0
+
     def _warm(self, special) -> None:
         """Draw one pixel with ``special`` (on the builder's thread): a driver may compile at first use."""
         params = PARAMS.zeros()
@@ -359,6 +463,8 @@ class Renderer:
         targets = create_targets(self.device, size, TARGET_FORMATS,
                                  wgpu.TextureUsage.STORAGE_BINDING | wgpu.TextureUsage.COPY_SRC)
         tiles, groups = _tile_buffer(self.device, size, listed=True), _tile_groups(size)
+        if self._is_fused(pipeline):  # every pixel
+            groups = (-(-size[0] // WORKGROUP), -(-size[1] // WORKGROUP), 1)
         group = self.device.create_bind_group(layout=pipeline.get_bind_group_layout(0), entries=self._entries(
             pipeline, buffer, targets, _sum_textures(self.device, size), tiles, 0))
 

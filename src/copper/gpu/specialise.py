@@ -211,6 +211,8 @@ class _Entry:
     future: Future
     faster: bool | None = None  # measured against `against`; None until then
     against: wgpu.GPUComputePipeline | None = None  # the base it was raced with (None: the interpreter)
+    build: tuple = ()  # what _build built it from
+    twin: Future | None = None  # the same code's ``fused`` entry point (render.wgsl), once asked for
 
 
 class Specialiser:
@@ -240,8 +242,9 @@ class Specialiser:
         self._program: Program | None = None
         self._keys: dict[str, bytes | None] = {KINDS: None, UNROLLED: None}
         self._since = 0.0
-        # id of each pipeline built: (KINDS or UNROLLED, the data bindings it reads): what it binds
-        self._built: dict[int, tuple[str, set[int]]] = {}
+        # id of each pipeline built: (KINDS or UNROLLED, the data bindings it reads, whether it is a fused
+        # twin): what it binds
+        self._built: dict[int, tuple[str, set[int], bool]] = {}
 
     def offer(self, program: Program) -> None:
         """Note the program the renderer now draws (each update); a structure new to it starts its clock."""
@@ -270,16 +273,38 @@ class Specialiser:
         """Build (now, whatever the clock) and measure the current structure's pipelines, waiting for them."""
         for variant in (KINDS, UNROLLED):
             entry = self._entry(variant, True)
-            try:
-                if entry is not None:
-                    entry.future.result(timeout)
-            except (wgpu.GPUError, TimeoutError):  # a shader the driver refuses keeps what there is
-                pass
+            for future in () if entry is None else (entry.future, entry.twin or entry.future):
+                try:
+                    future.result(timeout)
+                except (wgpu.GPUError, TimeoutError):  # a shader the driver refuses keeps what there is
+                    pass
         return self.pipeline()
+
+    def twin(self, pipeline: wgpu.GPUComputePipeline, build: bool = False,
+             timeout: float | None = 0.0) -> wgpu.GPUComputePipeline | None:
+        """The fused pipeline (render.wgsl's ``fused``: every pixel in one pass) of a pipeline this
+        specialiser built, once it is built (``build``: its build starts on the worker thread if it has
+        not; ``timeout``: seconds to wait for it, None for ever); else None."""
+        with self._lock:
+            entry = next((e for e in self.entries.values() if self._ready(e) is pipeline), None)
+            if entry is None:
+                return None
+            if entry.twin is None and build:
+                entry.twin = _builder.submit(self._build, *entry.build, "fused")
+        if entry.twin is not None and timeout != 0.0:
+            try:
+                entry.twin.result(timeout)
+            except (wgpu.GPUError, TimeoutError):
+                pass
+        return self._ready(_Entry(entry.twin)) if entry.twin is not None else None
 
     def variant(self, pipeline: wgpu.GPUComputePipeline | None) -> str | None:
         """KINDS or UNROLLED for a pipeline this specialiser built, else None (the interpreter)."""
         return self._built.get(id(pipeline), (None,))[0]
+
+    def is_fused(self, pipeline: wgpu.GPUComputePipeline) -> bool:
+        """Whether ``pipeline`` is a fused twin this specialiser built."""
+        return self._built.get(id(pipeline), (None, None, False))[2]
 
     def bind_entries(self, pipeline: wgpu.GPUComputePipeline, scene_entries: list[dict]) -> list[dict]:
         """The scene's bind group entries (``SceneBuffers.entries``) as ``pipeline`` binds them."""
@@ -312,19 +337,21 @@ class Specialiser:
                 # the kinds pipeline keeps the code of the modifier kinds the scene uses, and only theirs
                 mods = modifier_records.kinds_mask(program.modifiers)
                 data = data_bindings(program) if variant == KINDS else set()
-                entry = self.entries[variant, key] = _Entry(_builder.submit(self._build, code, variant, mods, data))
+                build = code, variant, mods, data
+                entry = self.entries[variant, key] = _Entry(_builder.submit(self._build, *build), build=build)
                 while len(self.entries) > CACHE:
                     self.entries.popitem(last=False)
         return entry
 
-    def _build(self, code: str, variant: str, mods: int, data: set[int]) -> wgpu.GPUComputePipeline:
+    def _build(self, code: str, variant: str, mods: int, data: set[int],
+               entry_point: str = "render") -> wgpu.GPUComputePipeline:
         # wgpu-py 0.32's create_compute_pipeline_async creates the pipeline synchronously on wgpu-native,
         # so the worker thread is what keeps the compile off the frame
         module = self.device.create_shader_module(label=f"render-{variant}", code=code)
         constants = ({**self.interpreter, "MODIFIERS": float(mods != 0), "MOD_KINDS": float(mods)}
                      if variant == KINDS else self.constants)
         pipeline = self.device.create_compute_pipeline(layout="auto", compute={
-            "module": module, "entry_point": "render", "constants": constants})
-        self._built[id(pipeline)] = variant, data  # (before the warm-up draw, which binds it)
+            "module": module, "entry_point": entry_point, "constants": constants})
+        self._built[id(pipeline)] = variant, data, entry_point == "fused"  # (before the warm-up draw, which binds it)
         self.warm(pipeline)
         return pipeline

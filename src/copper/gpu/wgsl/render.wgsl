@@ -384,6 +384,16 @@ fn plain(@builtin(global_invocation_id) gid: vec3u, @builtin(workgroup_id) wg: v
     }
 }
 
+// Every pixel in one pass, for frames too short for the split to pay (copper.gpu.renderer decides by a
+// race): each pixel that needs the scene draws it itself. No tile list, no second dispatch, no clear; the
+// pixels `plain` would store are stored alike, the others as `render` draws them.
+@compute @workgroup_size(8, 8)
+fn fused(@builtin(global_invocation_id) gid: vec3u) {
+    if (gid.x < params.size.x && gid.y < params.size.y && !plain_pixel(gid.xy)) {
+        render_pixel(gid.xy);
+    }
+}
+
 // The tiles `plain` listed, dispatched indirectly (or, to time a pipeline, every tile listed by hand): the
 // list, or every tile in the image's order (walks_image)
 @compute @workgroup_size(8, 8)
