@@ -131,7 +131,7 @@ def test_run_rows_carry_the_fields_and_positive_numbers():
                                                       "drag_ms", "still_ms", "orbit_ms"))
     assert all(r["drag_max_ms"] >= r["drag_ms"] for r in copper)
     # settled: a specialised pipeline draws the timed frames (at least the kinds one: spheres only)
-    assert all(r["pipeline"] in ("kinds", "unrolled") for r in copper)
+    assert all(r["pipeline"].split()[0] in ("kinds", "unrolled") for r in copper)
     assert all(r["pipeline"] is None for r in done if r["mode"] != "copper")
     assert all(r["still_ms"] is None for r in done if r["mode"] != "copper")
     evals = {(r["n"], r["mode"]): r["evals_per_px"] for r in done if r["mode"] in ("copper", "brute")}

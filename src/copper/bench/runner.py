@@ -100,8 +100,7 @@ def run(config: Config, device=None, progress: Callable[[str], None] | None = No
                             progress(f"{kind} n={prims} floor {'on' if floor else 'off'} {name}")
                         row["build_s"] = mode.prepare(scene, size)
                         if isinstance(mode, CopperMode) and mode.renderer.specialiser is not None:
-                            drawn = mode.renderer.active_pipeline()
-                            row["pipeline"] = mode.renderer.specialiser.variant(drawn) or "interp"
+                            row["pipeline"] = mode.renderer.drawn_by()  # (' fused': in one pass)
                         times = time_frames(device, mode.encode, config.frames, method)
                         row["median_ms"], row["p95_ms"] = times.median, times.p95
                         row["wall_median_ms"], row["timing"] = times.wall_median, times.method
