@@ -47,10 +47,10 @@ BINDINGS = Bindings("render_bindings", [
     ("out_color", 3, "", "texture_storage_2d<rgba8unorm, write>", "sRGB, the samples' mean"),
     ("out_depth", 4, "", "texture_storage_2d<r32float, write>", "the first sample's"),
     ("out_id", 5, "", "texture_storage_2d<r32sint, write>", "the first sample's"),
-    # Per pixel, rgb the samples' sum and w 1 where the selection is, in two textures that swap each frame
-    # (a buffer of 16 bytes a pixel passes the binding size limit of some drivers, 128 MiB, at 3000x3000)
-    ("sum_prev", 6, "", "texture_2d<f32>", "the sum so far (resolve: the one just written)"),
-    ("sum_next", 7, "", "texture_storage_2d<rgba32float, write>", "the sum with this frame's sample"),
+    # Per pixel, the samples' running mean (linear rgb) and where the selection is, packed in 8 bytes
+    # (render.wgsl's pack_mean), in two textures that swap each frame
+    ("sum_prev", 6, "", "texture_2d<u32>", "the mean so far (resolve: the one just written)"),
+    ("sum_next", 7, "", "texture_storage_2d<rg32uint, write>", "the mean with this frame's sample"),
     # the tiles that need the scene: plain lists them, render reads them (one buffer: _tile_buffer)
     ("tiles", 8, "storage, read_write", "array<atomic<u32>>", "plain's"),
     ("listed", 9, "storage, read", "array<u32>", "render's"),
@@ -510,8 +510,8 @@ class Renderer:
 
 
 def _sum_textures(device: wgpu.GPUDevice, size) -> tuple[wgpu.GPUTexture, wgpu.GPUTexture]:
-    """The two textures that hold the samples' sums, swapping each frame."""
-    return tuple(device.create_texture(size=(size[0], size[1], 1), format=wgpu.TextureFormat.rgba32float,
+    """The two textures that hold the samples' running means, swapping each frame."""
+    return tuple(device.create_texture(size=(size[0], size[1], 1), format=wgpu.TextureFormat.rg32uint,
                                        label="sum", usage=wgpu.TextureUsage.STORAGE_BINDING
                                        | wgpu.TextureUsage.TEXTURE_BINDING) for _ in range(2))
 

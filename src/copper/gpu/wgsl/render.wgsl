@@ -318,20 +318,37 @@ fn floor_lit(ray: Ray, t: f32, n: vec3f, shadow: f32, ao: f32) -> vec3f {
     return mix(lit(ray, p, n, base, FLOOR_MATERIAL, shadow, ao), sky(0.0), smoothstep(0.05, 0.6, t / far()));
 }
 
-// Store the sample: add it to the pixel's sum (the first also writes depth and id) and, without a
-// selection, the mean so far, sRGB (the resolve's work)
+// The pixel's running mean in 8 bytes: rgb (linear, in [0, 1]: every sample is) in 21-bit fixed point,
+// r | g << 21 and g >> 11 | b << 10, and the selection in the top bit. Half floats are too coarse: a late
+// sample moves the mean by less than their step, and at 256 samples 12 % of the demo's pixels were more
+// than 2/255 off (21 bits: a step of 5e-7).
+const MEAN_ONE: f32 = 2097151.0;   // 2^21 - 1
+
+fn pack_mean(m: vec4f) -> vec2u {
+    let q = vec3u(round(clamp(m.rgb, vec3f(0.0), vec3f(1.0)) * MEAN_ONE));
+    return vec2u(q.r | (q.g << 21u), (q.g >> 11u) | (q.b << 10u) | select(0u, 1u << 31u, m.w > 0.5));
+}
+
+fn unpack_mean(v: vec2u) -> vec4f {
+    let q = vec3u(v.x & 0x1fffffu, (v.x >> 21u) | ((v.y & 0x3ffu) << 11u), (v.y >> 10u) & 0x1fffffu);
+    return vec4f(vec3f(q) / MEAN_ONE, f32(v.y >> 31u));
+}
+
+// Store the sample: fold it into the pixel's running mean (the first also writes depth and id) and,
+// without a selection, that mean, sRGB (the resolve's work)
 fn store_sample(gid: vec2u, color: vec3f, selected: f32, depth: f32, id: i32) {
     let pix = vec2i(gid);
-    var sum = vec4f(color, selected);
+    var mean = vec4f(color, selected);
     if (params.frame == 0u) {
         textureStore(out_depth, pix, vec4f(select(depth, f32(evaluations), COUNT_EVALUATIONS), 0.0, 0.0, 0.0));
         textureStore(out_id, pix, vec4i(id, 0, 0, 0));
     } else {
-        sum = textureLoad(sum_prev, pix, 0) + vec4f(color, 0.0);
+        let prev = unpack_mean(textureLoad(sum_prev, pix, 0).xy);
+        mean = vec4f(prev.rgb + (color - prev.rgb) / f32(params.frame + 1u), prev.w);
     }
-    textureStore(sum_next, pix, sum);
+    textureStore(sum_next, pix, vec4u(pack_mean(mean), 0u, 0u));
     if (!flag(FLAG_OUTLINE)) {
-        textureStore(out_color, pix, vec4f(linear_to_srgb(sum.rgb / f32(params.frame + 1u)), 1.0));
+        textureStore(out_color, pix, vec4f(linear_to_srgb(mean.rgb), 1.0));
     }
 }
 
@@ -539,7 +556,7 @@ fn render_pixel(gid: vec2u) {
 
 fn selected_at(x: i32, y: i32) -> bool {
     let c = clamp(vec2i(x, y), vec2i(0), vec2i(params.size) - 1);
-    return textureLoad(sum_prev, c, 0).w > 0.5;
+    return (textureLoad(sum_prev, c, 0).y >> 31u) != 0u;
 }
 
 @compute @workgroup_size(8, 8)
@@ -547,8 +564,8 @@ fn resolve(@builtin(global_invocation_id) gid: vec3u) {
     if (gid.x >= params.size.x || gid.y >= params.size.y) {
         return;
     }
-    let a = textureLoad(sum_prev, vec2i(gid.xy), 0);
-    var color = a.rgb / f32(params.frame + 1u);
+    let a = unpack_mean(textureLoad(sum_prev, vec2i(gid.xy), 0).xy);
+    var color = a.rgb;
     if ((params.flags & FLAG_OUTLINE) != 0u) {
         // the outline: pixels within OUTLINE_PX of the border between the selection and the rest
         let x = i32(gid.x);
