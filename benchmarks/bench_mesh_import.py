@@ -48,8 +48,7 @@ def frame_times(scene, size, frames: int, kinds: bool = False) -> tuple[FrameTim
     if kinds:
         mode.renderer.specialiser.race = lambda special, base: False
     mode.prepare(scene, size)  # upload, a first frame, the specialised pipeline where one is faster
-    drawn = mode.renderer.active_pipeline()
-    pipeline = (mode.renderer.specialiser.variant(drawn) if mode.renderer.specialiser else None) or "interp"
+    pipeline = mode.renderer.drawn_by()
     return time_frames(mode.renderer.device, mode.encode, frames), pipeline
 
 

@@ -52,7 +52,7 @@ def main() -> None:
         r.resize(size)
         r.update(scene)
         r.settle()
-        drawn = r.specialiser.variant(r.active_pipeline()) if r.specialiser else None
+        drawn = r.drawn_by()
         times = time_frames(r.device, r.encode, args.frames)
         base = base or times.median
         evals = ""
