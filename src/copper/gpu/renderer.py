@@ -155,9 +155,9 @@ class View:
 
 
 class Renderer:
-    """Owns the pipelines, the scene buffers, the target textures and the sum of the samples; reuse one
-    across frames. Each :meth:`encode` adds frame ``self.frame``'s sample to the pixels' sums and resolves
-    their mean into the colour target."""
+    """Owns the pipelines, the scene buffers, the target textures and the mean of the samples; reuse one
+    across frames. Each :meth:`encode` folds frame ``self.frame``'s sample into the pixels' means and
+    stores them in the colour target."""
 
     def __init__(self, device: wgpu.GPUDevice | None = None, accelerate: bool = True, count: bool = False,
                  shade: bool = True, fused: bool | None = None):
