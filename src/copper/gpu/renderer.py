@@ -164,7 +164,7 @@ class Renderer:
         """``count``: the benchmark's counting build, whose depth image holds the primitives each pixel
         evaluated instead of the depth. ``shade`` False: the march alone (the benchmark's split).
         ``fused``: whether a frame is one fused pass (True) or the plain pass and the listed tiles (False);
-        None: measured per pipeline and size (:meth:`_fuses`), and never for the brute-force reference."""
+        None: measured per pipeline and size (:meth:`drawing_pipeline`), never for the brute-force reference."""
         self.device = device or default_device()
         self.scene = SceneBuffers(self.device, cull=accelerate, grid=True)
         render_constants = {"COUNT_EVALUATIONS": float(count), "SHADE": float(shade)}
@@ -184,7 +184,8 @@ class Renderer:
             raise ValueError(f"fused must be None, True or False, got {fused!r}")
         self.fused = fused
         self._twin: wgpu.GPUComputePipeline | None = None  # the interpreter's fused pipeline, once asked for
-        self._fuses_now: dict[tuple, bool] = {}  # per (pipeline, size): whether its fused twin draws
+        # per (pipeline, size): whether its fused twin draws, or "race" until the twin is built and raced
+        self._fuses_now: dict[tuple, bool | str] = {}
         # small scenes draw with a pipeline specialised to their structure once one is built and measured
         # faster (copper.gpu.specialise); the brute-force reference always interprets
         self.specialiser = Specialiser(self.device, render_constants, self._warm, self._race, interpreter={
@@ -425,10 +426,10 @@ class Renderer:
         """Whether a frame drawn by ``fused`` (one pass) takes less than one drawn by ``split`` (the plain
         pass, the clear of its tiles and the listed tiles), both whole frames of the current scene and
         view at the frame's own size, into the frame's own targets (drawing a frame again leaves them as
-        they were: it reads one sum and writes the other). What the fused pass saves is a pass and a
-        clear, tens of microseconds on a GPU, so only a frame that takes at most RACE_SECONDS is raced
-        (each timing repeats it to about RACE_SECONDS, as :meth:`_race` does); a longer one keeps the
-        split, whose saving (the scene's code only where it is needed) then counts for more."""
+        they were: it reads one mean and writes the other). Each timing repeats the frame to about
+        RACE_SECONDS in one submission, as :meth:`_race` does. Not at RACE_PIXELS: there a frame is a few
+        microseconds of GPU work under the dispatches' own latency, which the fused pass saves whatever
+        the frame's own size does."""
         draw = self._draw
         draw(fused)  # warmed up (split was: it was timed to get here)
         once = draw(split)
