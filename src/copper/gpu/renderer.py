@@ -184,7 +184,8 @@ class Renderer:
             raise ValueError(f"fused must be None, True or False, got {fused!r}")
         self.fused = fused
         self._twin: wgpu.GPUComputePipeline | None = None  # the interpreter's fused pipeline, once asked for
-        # per (pipeline, size): whether its fused twin draws, or "race" until the twin is built and raced
+        # per (pipeline, frame pixels, to a power of 2): whether its fused twin draws, or "race" until the
+        # twin is built and raced
         self._fuses_now: dict[tuple, bool | str] = {}
         # small scenes draw with a pipeline specialised to their structure once one is built and measured
         # faster (copper.gpu.specialise); the brute-force reference always interprets
@@ -336,7 +337,8 @@ class Renderer:
     def drawing_pipeline(self, timeout: float | None = 0.0):
         """The active pipeline, or its fused twin where that draws the frame faster (or ``fused`` says).
 
-        Measured per pipeline and frame size, without ``fused``: a frame of the split is drawn and timed
+        Measured per pipeline and frame size (to a factor of 2 in pixels, so that a window dragged to a new
+        size does not race at every step), without ``fused``: a frame of the split is drawn and timed
         once; where it takes at most FUSE_SECONDS, the twin is built in the background (only a specialised
         pipeline's: the interpreter's would be compiled here) and raced against it (:meth:`_race_frames`)
         once it is built; ``timeout``: seconds to wait for that build (settle's)."""
@@ -345,7 +347,7 @@ class Renderer:
             return base
         if self.fused:
             return self._twin_of(base, timeout) or base
-        key = (id(base), self.size)
+        key = (id(base), round(math.log2(self.size[0] * self.size[1])))
         state = self._fuses_now.get(key)
         if state is None:
             if len(self._fuses_now) > 64:
