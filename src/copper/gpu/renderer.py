@@ -361,7 +361,7 @@ class Renderer:
             if twin is None:
                 return base
             state = self._fuses_now[key] = self._race_frames(base, twin)
-        return self._twin_of(base) if state else base
+        return (self._twin_of(base) if state else None) or base
 
     def drawn_by(self) -> str:
         """What draws the next frame: 'interp', 'kinds' or 'unrolled', with ' fused' where one pass does."""
