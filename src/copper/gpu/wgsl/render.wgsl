@@ -70,9 +70,10 @@ const PHASE_SHADOW: u32 = 5u;
 const PHASE_AO: u32 = 6u;
 const PHASE_DONE: u32 = 7u;
 const SHADOW_STEPS: u32 = 48u;
-// the shadow march ends once the penumbra is this dark: what is left of the key light, smoothstep(0.02) =
-// 1.2e-3 of it, changes no pixel by more than one level of 255 (from 0.001, 6 % fewer evaluations on mixed 1000)
-const SHADOW_DARK: f32 = 0.02;
+// the shadow march ends once the penumbra is this dark: what is left of the key light, smoothstep(0.05) =
+// 7.3e-3 of it, moves pixels by at most 4/255 and 0.03 % of them by more than 2/255 (docs/shading.md); from
+// 0.02, 12 % fewer of the shadow's evaluations on mixed 1000 and 11 % on clustered 10000
+const SHADOW_DARK: f32 = 0.05;
 const AO_GAIN: f32 = 0.8;   // the occlusion of a full crease at strength 1
 const AO_TAPS: u32 = 2u;     // a frame's; the frames' taps lie between each other's (params.jitter.z)
 
