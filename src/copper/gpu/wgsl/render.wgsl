@@ -70,10 +70,11 @@ const PHASE_SHADOW: u32 = 5u;
 const PHASE_AO: u32 = 6u;
 const PHASE_DONE: u32 = 7u;
 const SHADOW_STEPS: u32 = 48u;
-// the shadow march ends once the penumbra is this dark: what is left of the key light, smoothstep(0.05) =
-// 7.3e-3 of it, moves pixels by at most 4/255 and 0.03 % of them by more than 2/255 (docs/shading.md); from
-// 0.02, 12 % fewer of the shadow's evaluations on mixed 1000 and 11 % on clustered 10000
-const SHADOW_DARK: f32 = 0.05;
+// the shadow march ends once what its penumbra leaves of the key light, times the most that light can add to
+// the pixel (`weight`: on the floor n.l and the share before it fades into the sky; 1 on objects, whose
+// specular lobe n.l does not bound), is below this: smoothstep(0.05), what a penumbra of 0.05 leaves
+// (docs/shading.md, "The soft shadow")
+const SHADOW_DARK_LIGHT: f32 = 7.25e-3;
 const AO_GAIN: f32 = 0.8;   // the occlusion of a full crease at strength 1
 const AO_TAPS: u32 = 2u;     // a frame's; the frames' taps lie between each other's (params.jitter.z)
 
@@ -85,6 +86,7 @@ struct Shadow {
     res: f32,
     a: vec3f,   // the last three samples' t (a.x oldest) ...
     b: vec3f,   // ... and their distances (clamped to reach), for the valley between the middle two
+    dark: f32,  // the march ends once res is below this
 }
 
 // Soft shadow towards the light, like the original's march (penumbra min(h / (softness t)) shaped by
@@ -95,7 +97,9 @@ fn reach() -> f32 {
     return params.scale.z;
 }
 
-fn shadow_start(p: vec3f, n: vec3f, t_hit: f32) -> Shadow {
+// The shadow ray of hit point p (normal n, t_hit along the eye's ray), whose key light can add at most
+// `weight` of itself to the pixel: where that is no more than SHADOW_DARK_LIGHT, it is not marched
+fn shadow_start(p: vec3f, n: vec3f, t_hit: f32, weight: f32) -> Shadow {
     let to_l = params.light_pos.xyz - p;
     let dist_l = length(to_l);
     let l = to_l / dist_l;
@@ -103,7 +107,14 @@ fn shadow_start(p: vec3f, n: vec3f, t_hit: f32) -> Shadow {
     // where the shadow ray stays farther than reach from the scene's box, nothing darkens it (but an
     // unbounded surface, which the ray marches the whole way to the light)
     let span = select(box_span(origin, l, reach()), vec2f(0.0, dist_l), flag(FLAG_UNBOUNDED));
-    return Shadow(origin, l, max(0.05 * reach(), span.x), min(dist_l, span.y), 1.0, vec3f(0.0), vec3f(-1.0));
+    let dark = inverse_smoothstep(min(SHADOW_DARK_LIGHT / max(weight, 1e-6), 1.0));
+    let t_max = select(min(dist_l, span.y), 0.0, dark >= 1.0);
+    return Shadow(origin, l, max(0.05 * reach(), span.x), t_max, 1.0, vec3f(0.0), vec3f(-1.0), dark);
+}
+
+// x in [0, 1] with smoothstep(0, 1, x) = y
+fn inverse_smoothstep(y: f32) -> f32 {
+    return 0.5 - sin(asin(1.0 - 2.0 * y) / 3.0);
 }
 
 // The penumbra at a point of the shadow ray t along it, near (clamped to reach) from the scene.
@@ -284,12 +295,15 @@ fn floor_normal(ro: vec3f) -> vec3f {
     return vec3f(0.0, sign(ro.y - params.scale.w), 0.0);
 }
 
-// The shadow march from hit point p (normal n) as it starts: none (t >= t_max) where it is not wanted
-fn begin_shadow(p: vec3f, n: vec3f, t: f32) -> Shadow {
+// The shadow march from hit point p (normal n, t along the eye's ray) as it starts: none (t >= t_max)
+// where it is not wanted. On the floor (diffuse, roughness 0.9) the key light adds at most n.l of itself,
+// times the share of the pixel before the floor fades into the sky.
+fn begin_shadow(p: vec3f, n: vec3f, t: f32, on_floor: bool) -> Shadow {
     if (wants_shadow(p, n)) {
-        return shadow_start(p, n, t);
+        let weight = select(1.0, dot(n, normalize(params.light_pos.xyz - p)) * (1.0 - floor_fade(t)), on_floor);
+        return shadow_start(p, n, t, weight);
     }
-    return Shadow(p, n, 1.0, 0.0, 1.0, vec3f(0.0), vec3f(-1.0));
+    return Shadow(p, n, 1.0, 0.0, 1.0, vec3f(0.0), vec3f(-1.0), 0.0);
 }
 
 // Whether hit point p takes the occlusion's taps
@@ -311,12 +325,17 @@ fn lit(ray: Ray, p: vec3f, n: vec3f, base: vec3f, mat: vec3f, shadow: f32, ao: f
 
 const FLOOR_MATERIAL: vec3f = vec3f(0.9, 0.0, 0.0);
 
+// How much of the floor at distance t along the ray has faded into the horizon's sky, where its grid would
+// only alias
+fn floor_fade(t: f32) -> f32 {
+    return smoothstep(0.05, 0.6, t / far());
+}
+
 // The floor's colour at distance t along the ray, lit with those factors
 fn floor_lit(ray: Ray, t: f32, n: vec3f, shadow: f32, ao: f32) -> vec3f {
     let p = ray.ro + ray.rd * t;
     let base = floor_color(p, t * ray.pixel_angle / max(abs(ray.rd.y), 0.05));
-    // far floor fades into the horizon's sky, where its grid would only alias
-    return mix(lit(ray, p, n, base, FLOOR_MATERIAL, shadow, ao), sky(0.0), smoothstep(0.05, 0.6, t / far()));
+    return mix(lit(ray, p, n, base, FLOOR_MATERIAL, shadow, ao), sky(0.0), floor_fade(t));
 }
 
 // The pixel's running mean in 8 bytes: rgb (linear, in [0, 1]: every sample is) in 21-bit fixed point,
@@ -369,7 +388,7 @@ fn plain_pixel(gid: vec2u) -> bool {
         let n = floor_normal(ray.ro);
         let p = ray.ro + ray.rd * t_floor;
         if (SHADE) {
-            let sh = begin_shadow(p, n, t_floor);
+            let sh = begin_shadow(p, n, t_floor, true);
             if (sh.t < sh.t_max || takes_occlusion(p, true)) {
                 return false;
             }
@@ -456,7 +475,7 @@ fn render_pixel(gid: vec2u) {
     var p = ro;
     var n = vec3f(0.0);
     var h = 0.0;              // the normal's tap offset
-    var sh = Shadow(ro, rd, 0.0, 0.0, 1.0, vec3f(0.0), vec3f(-1.0));
+    var sh = Shadow(ro, rd, 0.0, 0.0, 1.0, vec3f(0.0), vec3f(-1.0), 0.0);
     var occ = 0.0;            // the occlusion's sum
     var missed = t > t_end;
     loop {
@@ -476,7 +495,7 @@ fn render_pixel(gid: vec2u) {
         }
         if (phase == PHASE_SHADOW && steps == 0u) {
             // entering the shadow phase (steps counts its steps from here)
-            sh = begin_shadow(p, n, t);
+            sh = begin_shadow(p, n, t, on_floor);
             if (sh.t >= sh.t_max) {
                 phase = PHASE_AO;
             }
@@ -526,7 +545,7 @@ fn render_pixel(gid: vec2u) {
         } else if (phase == PHASE_SHADOW) {
             shadow_step(&sh, d);
             steps++;
-            if (sh.res < SHADOW_DARK || sh.t >= sh.t_max || steps >= SHADOW_STEPS) {
+            if (sh.res < sh.dark || sh.t >= sh.t_max || steps >= SHADOW_STEPS) {
                 phase = PHASE_AO;
                 steps = 0u;
             }
