@@ -149,18 +149,25 @@ def test_the_material_binding_is_taken_by_no_shader_of_its_own():
     assert all(number not in numbers.values() for numbers in others.values())
 
 
-def _occlusion_renderer(cull: bool, count: bool = False) -> Renderer:
-    """The brute-force renderer (no specialiser), with the floor's occlusion culled or not."""
+def _compiled_with(r: Renderer, **constants) -> Renderer:
+    """Renderer r (its specialiser dropped) with its render and plain pipelines built with these of
+    render.wgsl's override constants (besides COUNT_EVALUATIONS and SHADE, which follow r)."""
     from copper.gpu import shaders
-    r = Renderer(accelerate=False, count=count)
-    module, constants = shaders.module(r.device, "render.wgsl"), {
-        "COUNT_EVALUATIONS": float(count), "SHADE": 1.0, "CULL_AO": float(cull)}
+    r.specialiser = None
+    module = shaders.module(r.device, "render.wgsl")
+    constants = {"COUNT_EVALUATIONS": float(r.counting), "SHADE": 1.0, **{k: float(v) for k, v in constants.items()}}
     r.pipeline = r.device.create_compute_pipeline(layout="auto", compute={
         "module": module, "entry_point": "render", "constants": {**r.scene.constants, **constants}})
     r.plains = {floor: r.device.create_compute_pipeline(layout="auto", compute={
         "module": module, "entry_point": "plain", "constants": {**constants, "FLOOR": float(floor)}})
-        for floor in (False, True)}  # (the pixels it stores take no taps: plain's cull is CULL_AO's too)
+        for floor in (False, True)}
     return r
+
+
+def _occlusion_renderer(cull: bool, count: bool = False) -> Renderer:
+    """The brute-force renderer, with the floor's occlusion culled or not (the pixels plain stores take no
+    taps: plain's cull is CULL_AO's too)."""
+    return _compiled_with(Renderer(accelerate=False, count=count), CULL_AO=cull)
 
 
 def test_the_floor_far_from_the_scene_takes_no_occlusion_taps_and_looks_the_same():
@@ -200,3 +207,19 @@ def test_the_soft_shadow_on_a_cut_face_has_no_bands():
     inner = face[:, :-2] & face[:, 1:-1] & face[:, 2:]
     curvature = np.abs(lum[:, :-2] - 2 * lum[:, 1:-1] + lum[:, 2:])[inner]  # across the bands (along rows)
     assert np.percentile(curvature, 95) < 8.0  # 5.6 with the valley between samples
+
+
+def test_the_shadow_march_ends_where_the_key_light_can_no_longer_move_the_pixel():
+    # mixed 100 on its floor: most pixels are floor, lit at a slant and fading into the sky far off, where
+    # the march ends at a lighter penumbra; against shadow rays marched to their end, the image moves by a
+    # few levels at a few pixels, and the evaluations fall by a fifth (0.81 of the full march's)
+    from copper.bench import scenes
+    size = (120, 68)
+    scene = scenes.build("mixed", 100, True, size)
+    ended, full = (_compiled_with(Renderer(), SHADOW_DARK_LIGHT=x).render(scene, size) for x in (7.25e-3, 0.0))
+    assert (ended.ids == 0).mean() > 0.6 and (ended.ids == full.ids).all()
+    moved = np.abs(ended.color.astype(int) - full.color.astype(int))[..., :3].max(axis=-1)
+    assert moved.max() <= 6 and (moved > 2).mean() < 0.002  # measured: max 3/255, one pixel over 2
+    counts = {x: _compiled_with(Renderer(count=True), SHADOW_DARK_LIGHT=x).render(scene, size).depth.mean()
+              for x in (7.25e-3, 0.0)}
+    assert counts[7.25e-3] < 0.86 * counts[0.0]

@@ -74,7 +74,7 @@ const SHADOW_STEPS: u32 = 48u;
 // the pixel (`weight`: on the floor n.l and the share before it fades into the sky; 1 on objects, whose
 // specular lobe n.l does not bound), is below this: smoothstep(0.05), what a penumbra of 0.05 leaves
 // (docs/shading.md, "The soft shadow")
-const SHADOW_DARK_LIGHT: f32 = 7.25e-3;
+override SHADOW_DARK_LIGHT: f32 = 7.25e-3;   // 0: every shadow ray marches to its end (the tests' reference)
 const AO_GAIN: f32 = 0.8;   // the occlusion of a full crease at strength 1
 const AO_TAPS: u32 = 2u;     // a frame's; the frames' taps lie between each other's (params.jitter.z)
 
