@@ -107,8 +107,9 @@ fn shadow_start(p: vec3f, n: vec3f, t_hit: f32, weight: f32) -> Shadow {
     // where the shadow ray stays farther than reach from the scene's box, nothing darkens it (but an
     // unbounded surface, which the ray marches the whole way to the light)
     let span = select(box_span(origin, l, reach()), vec2f(0.0, dist_l), flag(FLAG_UNBOUNDED));
-    let dark = inverse_smoothstep(min(SHADOW_DARK_LIGHT / max(weight, 1e-6), 1.0));
-    let t_max = select(min(dist_l, span.y), 0.0, dark >= 1.0);
+    let left = SHADOW_DARK_LIGHT / max(weight, 1e-6);   // the key light that may be left at the end
+    let dark = inverse_smoothstep(min(left, 1.0));
+    let t_max = select(min(dist_l, span.y), 0.0, left >= 1.0);
     return Shadow(origin, l, max(0.05 * reach(), span.x), t_max, 1.0, vec3f(0.0), vec3f(-1.0), dark);
 }
 
