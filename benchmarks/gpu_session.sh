@@ -1,38 +1,40 @@
 #!/usr/bin/env bash
-# The GPU runs of 2026-12-24, second session (docs/performance.md): main packed as .gpu/head.tar, 941d35e (the
-# start of the session) as .gpu/base.tar and 4f82530 (before the viewport shading) as .gpu/old.tar, with git
-# archive (`git archive HEAD src benchmarks > .gpu/head.tar`, ...); then on the GPU machine, in two commands
-# (each under the 10-minute limit): source .gpu/env.sh; bash benchmarks/gpu_session.sh a   (then b)
+# The GPU runs of 2026-12-24, third session (docs/performance.md). Pack the trees first, on this machine:
+#   git archive HEAD src benchmarks > .gpu/head.tar        (main as it lands)
+#   git archive ef0914f src benchmarks > .gpu/base.tar     (the session's start)
+#   git archive 4f82530 src benchmarks > .gpu/old.tar      (before the viewport shading: issue 13's baseline)
+#   git archive meshtex-buffer src benchmarks > .gpu/buffer.tar   (the mesh grid in a buffer: measuring only)
+# then on the GPU machine, in two commands (each under the 10-minute limit):
+#   source .gpu/env.sh; bash benchmarks/gpu_session.sh a      (then b)
 set -u
 PART=${1:-a}
-O=$OUT/gpu2$PART; mkdir -p $O
-for d in head base old; do mkdir -p /tmp/$d && tar xf .gpu/$d.tar -C /tmp/$d; done
-cd /tmp/head; export PYTHONPATH=/tmp/site:/tmp/head/src
+O=$OUT/gpu3$PART; mkdir -p $O
+R=${ROOT:-/tmp/gs}; rm -rf $R
+for d in head base old buffer; do [ -f .gpu/$d.tar ] && mkdir -p $R/$d && tar xf .gpu/$d.tar -C $R/$d; done
+cd $R/head; export PYTHONPATH=/tmp/site:$R/head/src
 python3 -c "import wgpu; print(wgpu.gpu.request_adapter_sync(power_preference='high-performance').info)" > $O/adapter.txt 2>&1
 nvidia-smi >> $O/adapter.txt 2>&1
-B="python3 -m copper bench --size ${SIZE:-1920x1080}"
 S=${SIZE:-1920x1080}
-t() { local s=$1 n=$2; shift 2; echo "== $n" ; timeout $s "$@" > $O/$n.txt 2>&1; echo "rc $?" >> $O/$n.txt; tail -25 $O/$n.txt; }
-at() { local w=$1; shift; (cd /tmp/$w && PYTHONPATH=/tmp/site:/tmp/$w/src t "$@"); }
+B="python3 -m copper bench --size $S"
+t() { local s=$1 n=$2; shift 2; echo "== $n" ; local t0=$SECONDS; timeout $s "$@" > $O/$n.txt 2>&1; echo "rc $? in $((SECONDS - t0)) s" >> $O/$n.txt; tail -${TAIL:-20} $O/$n.txt; }
+at() { local w=$1; shift; (cd $R/$w && PYTHONPATH=/tmp/site:$R/$w/src t "$@"); }
 shade() { at $1 40 shade-$2 $B --frames ${F:-100} --scenes mixed --n 1000 --modes copper --floor on,off --no-edits --json $O/shade-$2.json; }
 if [ $PART = a ]; then
-  # 13: the shading's cost against 4f82530 (old), interleaved with the session's start (base) and now (head)
-  shade head new; shade old old; shade base base; shade head new2; shade old old2
+  # 13: the shading's cost against 4f82530 (old), interleaved with now (head)
+  shade head new; shade old old; shade head new2; shade old old2
   at head 60 shading-parts python3 benchmarks/shading_parts.py --scene mixed --n 1000 --size $S --frames 100 --count
-  at head 60 shading-parts-cells32 python3 benchmarks/shading_parts.py --scene mixed --n 1000 --size $S --frames 100 --count --cells 32
-  # 18: the row against seed-compute, and the frame's fixed cost
-  at head 70 spec-row $B --frames ${F:-30} --scenes row --n 1,5,20,50,200 --floor off,on --modes copper,seed-compute --seed-max-n 200 --no-edits --json $O/spec-row.json
-  at base 40 spec-row-base $B --frames ${F:-30} --scenes row --n 1,5,20 --floor off,on --modes copper --no-edits --json $O/spec-row-base.json
-  at head 60 fixed-cost python3 benchmarks/fixed_cost.py --sizes $S --cases row:1:off,row:1:on,row:20:off,row:20:on,mixed:1000:on --frames ${F:-30}
+  # 18: the row against seed-compute (the fused pass), and the frame's fixed cost
+  at head 90 fixed-cost python3 benchmarks/fixed_cost.py --sizes $S --cases row:1:off,row:5:off,row:20:off,row:50:off,row:1:on,row:5:on,row:20:on,row:50:on --modes copper,seed-compute,copper:split,copper:fused --rounds 5 --frames ${F:-30}
+  at head 80 spec-row $B --frames ${F:-30} --scenes row --n 1,5,20,50,200 --floor off,on --modes copper,seed-compute --seed-max-n 200 --no-edits --json $O/spec-row.json
+  # 15: the mesh node's frame: the session's start, now (texture), the buffer variant
+  at head 300 mesh-render python3 benchmarks/interleave.py --rounds 2 --per "render $S: the primitive by the kinds pipeline" $R/base $R/head $R/buffer -- benchmarks/bench_mesh_import.py --paths gpu --triangles ${TRI:-200000} --resolution ${RES:-256} --render $S --around 1000 --frames ${F:-50}
 else
-  # 12: repetition at scale (head, then the session's start)
-  at head 60 repeat python3 benchmarks/bench_repeat.py $S 30
-  at base 60 repeat-base python3 benchmarks/bench_repeat.py $S 30
-  # 15: mesh import and the mesh node's frames
-  at head 60 mesh-import python3 benchmarks/bench_mesh_import.py --paths gpu,gpu-host --triangles ${TRI:-1000000} --resolution ${RES:-256} --render $S --around 1000 --frames ${F:-50}
-  # 14: frames and edits at scale (head, then the session's start)
-  at head 70 scale-10k $B --frames ${F:-30} --scenes mixed,clustered --n 1000,10000 --floor on --modes copper --json $O/scale-10k.json
-  at base 70 scale-10k-base $B --frames ${F:-30} --scenes mixed,clustered --n 1000,10000 --floor on --modes copper --json $O/scale-10k-base.json
-  at head 90 mixed-100k $B --frames ${F:-20} --scenes mixed --n 100000 --floor on --modes copper --json $O/mixed-100k.json
+  # 15: the import at a million triangles (now)
+  at head 90 mesh-import python3 benchmarks/bench_mesh_import.py --paths gpu,gpu-host --triangles ${TRI:-1000000} --resolution ${RES:-256} --render 0
+  # 14: frames and edits at scale (now; mixed 100000 also at the session's start: the grid's cells)
+  at head 80 scale-10k $B --frames ${F:-30} --scenes mixed,clustered --n 1000,10000 --floor on --modes copper --json $O/scale-10k.json
+  at head 100 mixed-100k $B --frames ${F:-20} --scenes mixed --n 100000 --floor on --modes copper --json $O/mixed-100k.json
+  at base 100 mixed-100k-base $B --frames ${F:-20} --scenes mixed --n 100000 --floor on --modes copper --json $O/mixed-100k-base.json
+  at head 60 parts-100k python3 benchmarks/shading_parts.py --scene mixed --n 100000 --size $S --frames 30 --count
 fi
-cd $OUT && tar czf gpu2$PART.tgz gpu2$PART
+cd $OUT && tar czf gpu3$PART.tgz gpu3$PART
