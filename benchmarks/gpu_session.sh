@@ -4,8 +4,8 @@
 #   git archive ef0914f src benchmarks > .gpu/base.tar     (the session's start)
 #   git archive 4f82530 src benchmarks > .gpu/old.tar      (before the viewport shading: issue 13's baseline)
 #   git archive meshtex-buffer src benchmarks > .gpu/buffer.tar   (the mesh grid in a buffer: measuring only)
-# then on the GPU machine, in two commands (each under the 10-minute limit):
-#   source .gpu/env.sh; bash benchmarks/gpu_session.sh a      (then b)
+# then on the GPU machine, in three commands (each under the 10-minute limit):
+#   source .gpu/env.sh; bash benchmarks/gpu_session.sh a      (then b, then c)
 set -u
 PART=${1:-a}
 O=$OUT/gpu3$PART; mkdir -p $O
@@ -26,15 +26,20 @@ if [ $PART = a ]; then
   # 18: the row against seed-compute (the fused pass), and the frame's fixed cost
   at head 90 fixed-cost python3 benchmarks/fixed_cost.py --sizes $S --cases row:1:off,row:5:off,row:20:off,row:50:off,row:1:on,row:5:on,row:20:on,row:50:on --modes copper,seed-compute,copper:split,copper:fused --rounds 5 --frames ${F:-30}
   at head 80 spec-row $B --frames ${F:-30} --scenes row --n 1,5,20,50,200 --floor off,on --modes copper,seed-compute --seed-max-n 200 --no-edits --json $O/spec-row.json
-  # 15: the mesh node's frame: the session's start, now (texture), the buffer variant
-  at head 300 mesh-render python3 benchmarks/interleave.py --rounds 2 --per "render $S: the primitive by the kinds pipeline" $R/base $R/head $R/buffer -- benchmarks/bench_mesh_import.py --paths gpu --triangles ${TRI:-200000} --resolution ${RES:-256} --render $S --around 1000 --frames ${F:-50}
+  # 15: the mesh node's frame at 200000 triangles: the session's start, now (texture), the buffer variant
+  at head 300 mesh-render-200k python3 benchmarks/interleave.py --rounds 2 --per "render $S: the primitive by the kinds pipeline" $R/base $R/head $R/buffer -- benchmarks/bench_mesh_import.py --paths gpu --triangles ${TRI:-200000} --resolution ${RES:-256} --render $S --around 1000 --frames ${F:-50}
+elif [ $PART = b ]; then
+  # 15: the import at a million triangles and the mesh node's frame: the session's start, now (texture), the
+  # buffer variant, three rounds (the first may run while the GPU clocks up)
+  at head 400 mesh-render python3 benchmarks/interleave.py --rounds 3 --per "render $S: the primitive by the kinds pipeline" $R/base $R/head $R/buffer -- benchmarks/bench_mesh_import.py --paths gpu --triangles ${TRI:-1000000} --resolution ${RES:-256} --render $S --around 1000 --frames ${F:-50}
+  # 14: frames and edits at 1000 and 10000 (now)
+  at head 100 scale-10k $B --frames ${F:-30} --scenes mixed,clustered --n 1000,10000 --floor on --modes copper --json $O/scale-10k.json
 else
-  # 15: the import at a million triangles (now)
-  at head 90 mesh-import python3 benchmarks/bench_mesh_import.py --paths gpu,gpu-host --triangles ${TRI:-1000000} --resolution ${RES:-256} --render 0
-  # 14: frames and edits at scale (now; mixed 100000 also at the session's start: the grid's cells)
-  at head 80 scale-10k $B --frames ${F:-30} --scenes mixed,clustered --n 1000,10000 --floor on --modes copper --json $O/scale-10k.json
-  at head 100 mixed-100k $B --frames ${F:-20} --scenes mixed --n 100000 --floor on --modes copper --json $O/mixed-100k.json
-  at base 100 mixed-100k-base $B --frames ${F:-20} --scenes mixed --n 100000 --floor on --modes copper --json $O/mixed-100k-base.json
-  at head 60 parts-100k python3 benchmarks/shading_parts.py --scene mixed --n 100000 --size $S --frames 30 --count
+  # 14: mixed 100000 now and at the session's start (the grid's cells), and its parts
+  at head 150 mixed-100k $B --frames ${F:-20} --scenes mixed --n 100000 --floor on --modes copper --json $O/mixed-100k.json
+  at base 150 mixed-100k-base $B --frames ${F:-20} --scenes mixed --n 100000 --floor on --modes copper --json $O/mixed-100k-base.json
+  at head 100 parts-100k python3 benchmarks/shading_parts.py --scene mixed --n 100000 --size $S --frames 30 --count
+  # 15: the mesh node's frame again, 200 frames a row (its clocks varied between rounds of b)
+  at head 300 mesh-render-long python3 benchmarks/interleave.py --rounds 2 --per "render $S: the primitive by the kinds pipeline" $R/base $R/head $R/buffer -- benchmarks/bench_mesh_import.py --paths gpu --triangles ${TRI:-200000} --resolution ${RES:-256} --render $S --around 1000 --frames ${F:-200}
 fi
 cd $OUT && tar czf gpu3$PART.tgz gpu3$PART
