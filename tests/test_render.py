@@ -212,6 +212,15 @@ def _listed_tiles(r: Renderer) -> int:
     return int(words[n])
 
 
+def _sphere_and_box(floor: bool) -> Scene:
+    """A small sphere and a box on the floor (or without it), shadows and occlusion on."""
+    s = Scene(Group(children=[copper.sphere(0.5, position=(-1, 0, 0), id=3),
+                              copper.box((0.4, 0.4, 0.4), position=(1.2, -0.6, 0), id=4)]),
+              floor=floor, camera=Camera(target=(0, 0, 0), yaw=30, pitch=25, distance=9, fov=50))
+    s.render.floor_height, s.render.shadows, s.render.ambient_occlusion = -1.0, True, 1.0
+    return s
+
+
 @pytest.fixture(scope="module")
 def plain_and_every():
     return Renderer(accelerate=False), _every_tile_renderer()
@@ -220,10 +229,7 @@ def plain_and_every():
 @pytest.mark.parametrize("floor", [False, True])
 def test_the_pixels_away_from_the_scene_are_drawn_without_it_and_alike(floor, plain_and_every):
     # a small sphere and a box on the floor, shadows and occlusion on, two samples a pixel, one selected
-    s = Scene(Group(children=[copper.sphere(0.5, position=(-1, 0, 0), id=3),
-                              copper.box((0.4, 0.4, 0.4), position=(1.2, -0.6, 0), id=4)]),
-              floor=floor, camera=Camera(target=(0, 0, 0), yaw=30, pitch=25, distance=9, fov=50))
-    s.render.floor_height, s.render.shadows, s.render.ambient_occlusion = -1.0, True, 1.0
+    s = _sphere_and_box(floor)
     size, tiles = (96, 64), 12 * 8
     plain, every = plain_and_every
     for selected in (frozenset(), frozenset({3})):
@@ -242,10 +248,7 @@ def test_the_pixels_away_from_the_scene_are_drawn_without_it_and_alike(floor, pl
 def test_a_fused_frame_is_the_split_frame_in_one_pass(floor, plain_and_every):
     # the scene of the test above, drawn by one fused pass: every pixel runs plain's code and, where it
     # needs the scene, the scene's; no tile is listed (its buffer is never cleared nor written)
-    s = Scene(Group(children=[copper.sphere(0.5, position=(-1, 0, 0), id=3),
-                              copper.box((0.4, 0.4, 0.4), position=(1.2, -0.6, 0), id=4)]),
-              floor=floor, camera=Camera(target=(0, 0, 0), yaw=30, pitch=25, distance=9, fov=50))
-    s.render.floor_height, s.render.shadows, s.render.ambient_occlusion = -1.0, True, 1.0
+    s = _sphere_and_box(floor)
     size = (96, 64)
     split, fused = plain_and_every[0], Renderer(accelerate=False, fused=True)
     for selected in (frozenset(), frozenset({3})):
