@@ -151,7 +151,7 @@ def test_adds_and_deletes_at_the_top_are_spliced_bit_for_bit(monkeypatch):
         lo, hi = encode(scene, flat=True).bounds
         buffers = SceneBuffers(device, grid=True)
         buffers.update(scene)
-        how, grids, selected = [], [], set()
+        how, grids, shares, selected = [], [], [], set()
         kept = [buffers.program.data.base, buffers.program.tree.lo.base, buffers.program.items.start.base]
 
         def sphere(lo=lo, hi=hi):
@@ -172,8 +172,11 @@ def test_adds_and_deletes_at_the_top_are_spliced_bit_for_bit(monkeypatch):
             buffers.update(scene, selected)
             how.append(buffers.last_update)
             grids.append(buffers.last_grid)
+            shares.append(buffers.uploaded / buffers.cells.words.nbytes)
             _check(buffers, scene, selected, device)
         assert how == ["patched"] * 9, how
+        # the appended ones upload their cells, not the grid from them on (their tail moves on the GPU)
+        assert max(shares[0::3]) < 0.2, shares
         assert grids.count("patched") >= 3, grids  # (else the count of primitives changed the grid's cells)
         # (moved in place: the buffers the full build's arrays were put in have room for these splices)
         now = [buffers.program.data.base, buffers.program.tree.lo.base, buffers.program.items.start.base]
@@ -236,6 +239,7 @@ def test_a_box_of_cells_with_new_run_counts_is_spliced_into_the_words_in_place()
     plan, dims = cells.plan, cells.plan.dims
     n_cells = int(np.prod(dims))
     buffers = set()
+    shifted = uploaded = 0
     for trial in range(8):
         head = cells.words[:4 * n_cells].reshape(n_cells, 4).astype(np.int64)
         runs = cells.words[4 * n_cells:].reshape(-1, 2).copy()  # (the splice moves them in place)
@@ -247,7 +251,8 @@ def test_a_box_of_cells_with_new_run_counts_is_spliced_into_the_words_in_place()
         box = np.stack(np.meshgrid(*(np.arange(a, a + w) for a, w in zip(w0, wdims)), indexing="ij"), -1).reshape(-1, 3)
         new = dict(zip(np.ravel_multi_index(box.T, tuple(dims)).tolist(), np.split(table, np.cumsum(counts)[:-1])))
         lists = [new.get(c, old[c]) for c in range(n_cells)]
-        got = incremental._splice(cells, w0, wdims, counts, table)
+        before = cells.words.copy()
+        got, shift = incremental._splice(cells, w0, wdims, counts, table)
         buffers.add(cells.words.base.ctypes.data if cells.words.base is not None else None)
         n = np.array([len(x) for x in lists])
         want_head = np.stack([np.cumsum(n) - n, n, world_grid.clearance(plan, n > 0).view(np.uint32),
@@ -255,4 +260,19 @@ def test_a_box_of_cells_with_new_run_counts_is_spliced_into_the_words_in_place()
         want = np.concatenate([want_head.ravel(), np.concatenate(lists).ravel().astype(np.uint32)])
         assert cells.words.tobytes() == want.tobytes(), trial
         assert got and all(0 <= a <= b <= len(want) for a, b in got)
+        # what the GPU does with it (SceneBuffers): the old words, their tail shifted, the ranges written
+        gpu = np.zeros(max(len(before), len(want)), np.uint32)
+        gpu[:len(before)] = before
+        if shift is not None:
+            tail = before[shift.src:shift.src + shift.count].copy()
+            gpu[shift.dst:shift.dst + shift.count] = tail
+            first, end = shift.cells
+            gpu[4 * first:4 * end:4] += np.uint32(shift.add % (1 << 32))
+            shifted += 1
+        for a, b in got:
+            gpu[a:b] = want[a:b]
+        assert gpu[:len(want)].tobytes() == want.tobytes(), trial
+        uploaded += sum(b - a for a, b in got)
     assert len(buffers) <= 3, buffers  # (grown with room: not a new buffer at every splice)
+    # the tails moved on the GPU: the ranges hold the boxes' cells and runs, not every word after them
+    assert shifted >= 3 and uploaded < 0.5 * 8 * len(cells.words), (shifted, uploaded, len(cells.words))

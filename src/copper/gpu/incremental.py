@@ -79,13 +79,36 @@ STRUCTURE = frozenset({"children", "visible"})
 
 
 @dataclass
+class Shift:
+    """A splice's tail, which the GPU can move itself instead of taking it uploaded (``SceneBuffers``): the
+    old grid's words ``src .. src + count`` (the runs after the splice's cells) moved to ``dst``, and the
+    header's first runs of cells ``cells[0] .. cells[1]`` (those after the splice's) raised by ``add``."""
+
+    src: int
+    dst: int
+    count: int
+    cells: tuple[int, int]
+    add: int
+
+    def ranges(self) -> list[tuple[int, int]]:
+        """The same change as word ranges of the new grid to upload."""
+        return [(self.dst, self.dst + self.count), (4 * self.cells[0], 4 * self.cells[1])]
+
+
+@dataclass
 class Patch:
     """What a patch changed: the rows of ``program.data`` and the word ranges of ``grid.words`` to upload
-    (half-open ranges; ``grid`` None: the grid was rebuilt whole)."""
+    (half-open ranges; ``grid`` None: the grid was rebuilt whole), with at most one ``shift`` of the old
+    grid's tail to make before they are written."""
 
     rows: list[tuple[int, int]]
     words: list[tuple[int, int]] | None
     spliced: tuple[int, int, int] | None = None  # rows (at, taken out, put in) where instructions moved
+    shift: Shift | None = None
+
+    def upload_all(self) -> list[tuple[int, int]] | None:
+        """The word ranges with the shift's among them (what to upload where the old grid is not kept)."""
+        return None if self.words is None else self.words + (self.shift.ranges() if self.shift else [])
 
 
 def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, set[str]]], selected_before,
@@ -109,7 +132,10 @@ def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, se
         if done is None:
             return None
         program, cells, more = done
-        words = None if spliced.words is None or more.words is None else spliced.words + more.words
+        if more.words == [] and more.shift is None:  # (the splice's shift stands where nothing follows it)
+            return program, cells, Patch(spliced.rows + more.rows, spliced.words, spliced.spliced, spliced.shift)
+        first, then = spliced.upload_all(), more.upload_all()
+        words = None if first is None or then is None else first + then
         return program, cells, Patch(spliced.rows + more.rows, words, spliced.spliced)
     if not changes and not set(selected) ^ set(selected_before):
         return program, cells, Patch([], [])
@@ -164,10 +190,10 @@ def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, se
         return program, cells, Patch(ranges, [])
     if not _same_bounds(bounds_before, program.bounds) or cells.plan is None:
         return program, world_grid.build(program, exact_within), Patch(ranges, None)
-    words = _patch_grid(program, cells, touched, old_op)
-    if words is None:
+    done = _patch_grid(program, cells, touched, old_op)
+    if done is None:
         return program, world_grid.build(program, exact_within), Patch(ranges, None)
-    return program, cells, Patch(ranges, words)
+    return program, cells, Patch(ranges, done[0], shift=done[1])
 
 
 def prepare(program: Program, cells: world_grid.Grid | None = None) -> None:
@@ -384,7 +410,10 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
         corners = np.concatenate(near)
         w0, w1 = corners.min(axis=0), corners.max(axis=0)
         counts, runs = world_grid.window_runs(program, plan, w0, w1 - w0 + 1)
-        words += _splice(cells, w0, w1 - w0 + 1, counts, runs)
+        more, shift = _splice(cells, w0, w1 - w0 + 1, counts, runs)
+        if words and shift is not None:  # (the runs moved above changed in the tail: it is uploaded)
+            more, shift = more + shift.ranges(), None
+        return cells, Patch(splice.rows, words + more, splice.spliced, shift), rest
     return cells, Patch(splice.rows, words, splice.spliced), rest
 
 
@@ -676,9 +705,11 @@ def _same_bounds(a, b) -> bool:
     return bool(np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]))
 
 
-def _patch_grid(program: Program, cells: world_grid.Grid, touched: np.ndarray, old_op) -> list | None:
+def _patch_grid(program: Program, cells: world_grid.Grid, touched: np.ndarray, old_op
+                ) -> tuple[list, Shift | None] | None:
     """List again the box of cells that items ``touched`` reached before or reach now (their ops were
-    ``old_op``), splicing it into ``cells`` (in place); the word ranges that changed, or None to rebuild."""
+    ``old_op``), splicing it into ``cells`` (in place); the word ranges that changed and the tail's shift
+    (``_splice``), or None to rebuild."""
     plan, items = cells.plan, program.items
     leaf, empty = world_grid.leaves(items, plan.cell, touched)
     inter = world_grid.INTERSECT
@@ -692,7 +723,7 @@ def _patch_grid(program: Program, cells: world_grid.Grid, touched: np.ndarray, o
         new_first[listed], new_last[listed] = world_grid.reach(items, touched[listed], plan)
     same = (was == listed) & ~(listed & ((old_first != new_first) | (old_last != new_last)).any(axis=1))
     if same.all():
-        return []
+        return [], None
     lows = np.concatenate([old_first[was & ~same], new_first[listed & ~same]])
     highs = np.concatenate([old_last[was & ~same], new_last[listed & ~same]])
     plan.listed[touched] = listed
@@ -703,8 +734,11 @@ def _patch_grid(program: Program, cells: world_grid.Grid, touched: np.ndarray, o
     return _splice(cells, w0, wdims, counts, table)
 
 
-def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.ndarray) -> list:
-    """Put the runs of the box of cells ``w0 .. w0 + wdims - 1`` in ``cells.words``; the ranges changed."""
+def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.ndarray
+            ) -> tuple[list, Shift | None]:
+    """Put the runs of the box of cells ``w0 .. w0 + wdims - 1`` in ``cells.words``: the ranges changed
+    up to the end of the box's last row, and how the rest moved (a Shift; None: it did not, or it is
+    among the ranges)."""
     plan = cells.plan
     dims = plan.dims
     n_cells = int(np.prod(dims))
@@ -730,7 +764,7 @@ def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.nda
                 if not np.array_equal(words[lo:lo + len(new)], new):
                     words[lo:lo + len(new)] = new
                     changed.append((lo, lo + len(new)))
-        return changed
+        return changed, None
     # the rows' runs change in number: the runs between and after them move (in place, where the words'
     # buffer has room; runs are two words) and the header's first runs after each row by as much
     n_runs = (len(words) - table_at) // 2
@@ -759,12 +793,19 @@ def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.nda
                    out=head[c0 + nz:row_next[r], 0])
     first_cell = int(row_first[0])
     first_word = 4 * first_cell
+    cells.words = out
+    # past the box's last row the runs moved by the last shift and the header's first runs rose by as much
+    tail_cell, tail_run, d = int(row_next[-1]), int(end[-1]), int(shift[-1])
+    moved = Shift(table_at + 2 * tail_run, table_at + 2 * (tail_run + d), 2 * (n_runs - tail_run),
+                  (int(row_first[-1]) + nz, tail_cell), d)
+    changed = [(table_at + 2 * int(begin[0]), moved.dst)]
     if not np.array_equal(old_counts > 0, counts > 0):  # cells emptied or filled: their clear distances
         clear = world_grid.clearance(plan, head[:, 1] > 0).view(np.uint32)
         if not np.array_equal(clear, head[:, 2]):
-            head[:, 2], first_word = clear, 0
-    cells.words = out
-    return [(first_word, table_at), (table_at + 2 * int(begin[0]), len(out))]
+            head[:, 2] = clear
+            return [(0, table_at), *changed, (moved.dst, len(out))], None  # (the header written whole)
+    changed.append((first_word, 4 * moved.cells[0]))
+    return changed, moved if d else None  # (no shift: nothing past the box moved)
 
 
 ROOM = 1.25  # arrays that a splice moved keep this much room to grow in place

@@ -11,7 +11,7 @@ import wgpu
 from ..scene import Node, Primitive, Scene
 from ..scene.model import check_tree
 from . import grid as world_grid
-from . import incremental, mesh_atlas, profile_buffer
+from . import incremental, mesh_atlas, profile_buffer, shaders
 from .layout import MATERIAL, MATERIAL_BINDINGS
 from .program import CODE, CODE_PUSH, INST_FLOATS, P0, SCENE_BINDINGS, SCENE_INFO, Program, encode
 
@@ -58,6 +58,9 @@ class SceneBuffers:
         self._profiles: list | None = None  # the profiles in that buffer (None: not written yet)
         self.materials = self._reserve(self.materials, 64 * MATERIAL.nbytes, wgpu.BufferUsage.STORAGE)
         self.mods = self._reserve(None, 256, wgpu.BufferUsage.STORAGE)  # the modifier records
+        self._tail: wgpu.GPUBuffer | None = None  # where a shift's runs wait (a copy cannot overlap itself)
+        self._shifter = None  # (the pipeline that raises the header's first runs, and its parameters)
+        self.uploaded = 0  # bytes of the grid that the last patch wrote (a shift's move stays on the GPU)
 
     def _reserve(self, buffer, size: int, usage) -> wgpu.GPUBuffer:
         """``buffer``, or a new one of at least ``size`` bytes (grown by powers of two) if it is smaller."""
@@ -125,6 +128,7 @@ class SceneBuffers:
         grids = mesh_atlas.assign(program)  # (the slots of rewritten mesh instructions)
         profiles = profile_buffer.assign(program)  # (and of rewritten profile solids)
         self.last_grid = "patched" if what.words is not None else "built"
+        shift = what.shift
         if (what.words is None or cells.words.nbytes > self.grid.size
                 or program.count * INST_FLOATS * 4 > self.insts.size
                 or program.count * MATERIAL.nbytes > self.materials.size
@@ -150,13 +154,50 @@ class SceneBuffers:
                 fresh = None
                 queue.write_buffer(self.insts, a * INST_FLOATS * 4, program.data[a:b])
                 queue.write_buffer(self.materials, a * MATERIAL.nbytes, self._materials[a:b])
+        if shift is not None and shift.count:  # the old tail, kept before the ranges overwrite it
+            if self._tail is None or self._tail.size < 4 * shift.count:  # (bound nowhere: no generation)
+                self._tail = self.device.create_buffer(size=1 << (4 * shift.count - 1).bit_length(),
+                                                       usage=wgpu.BufferUsage.COPY_SRC | wgpu.BufferUsage.COPY_DST)
+            enc = self.device.create_command_encoder()
+            enc.copy_buffer_to_buffer(self.grid, 4 * shift.src, self._tail, 0, 4 * shift.count)
+            queue.submit([enc.finish()])
+        self.uploaded = 0
         for a, b in what.words:
             if min(b, len(cells.words)) > a:
                 queue.write_buffer(self.grid, a * 4, cells.words[a:b])
+                self.uploaded += 4 * (min(b, len(cells.words)) - a)
+        if shift is not None:
+            self._shift_tail(shift)
         if program.count != count:  # (a splice: the header's count)
             self._write_info(program, cells)
         self.program, self.cells = program, cells
         return True
+
+    def _shift_tail(self, shift: incremental.Shift) -> None:
+        """The rest of ``shift`` on the GPU: the kept tail put at its new place, and the header's first runs
+        after the splice raised, in place of uploading both (at 100000 primitives, 10 to 30 MB an add)."""
+        enc = self.device.create_command_encoder()
+        if shift.count:
+            enc.copy_buffer_to_buffer(self._tail, 0, self.grid, 4 * shift.dst, 4 * shift.count)
+        first, end = shift.cells
+        if end > first:
+            if self._shifter is None:
+                module = shaders.module(self.device, "grid_shift.wgsl")
+                pipeline = self.device.create_compute_pipeline(
+                    layout="auto", compute={"module": module, "entry_point": "raise_first_runs"})
+                params = self.device.create_buffer(size=16, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
+                self._shifter = (pipeline, params)
+            pipeline, params = self._shifter
+            self.device.queue.write_buffer(params, 0, np.array([first, end, shift.add % (1 << 32), 0], np.uint32))
+            group = self.device.create_bind_group(layout=pipeline.get_bind_group_layout(0), entries=[
+                {"binding": 0, "resource": {"buffer": self.grid, "offset": 0, "size": self.grid.size}},
+                {"binding": 1, "resource": {"buffer": params, "offset": 0, "size": 16}}])
+            cp = enc.begin_compute_pass()
+            cp.set_pipeline(pipeline)
+            cp.set_bind_group(0, group)
+            cp.dispatch_workgroups(-(-(end - first) // 256), 1, 1)
+            cp.end()
+        self.device.queue.submit([enc.finish()])
 
     def _upload(self, program: Program, cells: world_grid.Grid, grids: list, profiles: list) -> None:
         self.insts = self._reserve(self.insts, program.count * INST_FLOATS * 4, INSTS_USAGE)
@@ -170,6 +211,7 @@ class SceneBuffers:
             queue.write_buffer(self.insts, 0, program.data)
             queue.write_buffer(self.materials, 0, self._materials)
         queue.write_buffer(self.grid, 0, cells.words)
+        self.uploaded = cells.words.nbytes
         if [id(g) for g in grids] != [id(g) for g in self.atlas.grids]:  # an edit seldom changes the grids
             self.atlas.write(grids)
             self.generation += 1
