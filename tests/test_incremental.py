@@ -146,6 +146,7 @@ def test_adds_and_deletes_at_the_top_are_spliced_bit_for_bit(monkeypatch):
             whole_folds.append(g)
         fold(tree, g)
     monkeypatch.setattr(incremental, "_fold", counted)
+    monkeypatch.setattr(world_grid, "CLEAR_CELLS", 2)  # (cells farther than 3 from an edit keep theirs)
     for kind in ("mixed", "clustered"):
         scene = scenes.build(kind, 1200, True, (320, 180))
         lo, hi = encode(scene, flat=True).bounds
@@ -229,10 +230,13 @@ def test_structural_edits_rebuild():
     assert buffers.last_update == "cached"
 
 
-def test_a_box_of_cells_with_new_run_counts_is_spliced_into_the_words_in_place():
+@pytest.mark.parametrize("cap", [1, world_grid.CLEAR_CELLS])
+def test_a_box_of_cells_with_new_run_counts_is_spliced_into_the_words_in_place(cap, monkeypatch):
     """incremental._splice against the words packed again cell by cell, for boxes of cells whose runs grow,
-    shrink or both; the words keep their buffer once it has room."""
+    shrink or both; the words keep their buffer once it has room. (cap: the empty cells a clear distance
+    counts, which is how far from the box they change; at 1 most of the grid lies beyond.)"""
     from copper.gpu import incremental
+    monkeypatch.setattr(world_grid, "CLEAR_CELLS", cap)
     rng = np.random.default_rng(3)
     program = encode(scenes.build("mixed", 300, True, (320, 180)), flat=True)
     cells = world_grid.build(program)

@@ -355,17 +355,44 @@ def window_runs(program: Program, plan: Plan, w0: np.ndarray, wdims: np.ndarray)
     return counts, table
 
 
+CLEAR_CELLS = 8  # ``clear`` counts at most this many empty cells between a cell and the nearest listed one
+
+
 def clearance(plan: Plan, listed: np.ndarray) -> np.ndarray:
-    """Each cell's ``clear`` (world units) as float32, from which cells list something (``listed``)."""
+    """Each cell's ``clear`` (world units) as float32, from which cells list something (``listed``): the
+    margin plus the whole empty cells between it and the nearest listed one, at most CLEAR_CELLS of them
+    (so that an edit which fills or empties cells changes the clear distances near them only: see
+    ``clearance_near``; a step across empty cells is at most that long)."""
     n_cells = len(listed)
     if not listed.any():  # nothing can draw: every item is an empty union or cut
         return np.full(n_cells, FAR, np.float32)
     if listed.all():
         return np.full(n_cells, plan.margin, np.float32)
-    # empty cells: the margin plus the whole cells between them and the nearest listed one
-    grid = listed.reshape(tuple(plan.dims))
-    between = np.maximum(ndimage.distance_transform_cdt(~grid, metric="chessboard") - 1, 0)
-    return (plan.margin + between.ravel() * float(plan.cell.min())).astype(np.float32)
+    return _clear(plan, listed.reshape(tuple(plan.dims))).ravel()
+
+
+def _clear(plan: Plan, listed: np.ndarray) -> np.ndarray:
+    if not listed.any():  # (a part of the grid with no listed cell: every cell at the cap)
+        return np.full(listed.shape, plan.margin + CLEAR_CELLS * float(plan.cell.min()), np.float32)
+    between = np.clip(ndimage.distance_transform_cdt(~listed, metric="chessboard") - 1, 0, CLEAR_CELLS)
+    return (plan.margin + between * float(plan.cell.min())).astype(np.float32)
+
+
+def clearance_near(plan: Plan, listed: np.ndarray, lo: np.ndarray, hi: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What ``clearance`` gives for the cells within CLEAR_CELLS of the box of cells ``lo .. hi``
+    (inclusive), the only ones whose clear distance a change of which cells of that box are listed can
+    change (a cell's clear reads whether a listed cell lies within CLEAR_CELLS of it): (the first and last
+    cells of that wider box, inclusive, and its clear distances, 3D), from the cells within CLEAR_CELLS of
+    it. Call it only where some cell of the grid is listed."""
+    dims = np.asarray(plan.dims)
+    reach = CLEAR_CELLS
+    w0, w1 = np.maximum(lo - reach, 0), np.minimum(hi + reach, dims - 1)
+    e0, e1 = np.maximum(w0 - reach, 0), np.minimum(w1 + reach, dims - 1)
+    grid = listed.reshape(tuple(dims))
+    clear = _clear(plan, grid[e0[0]:e1[0] + 1, e0[1]:e1[1] + 1, e0[2]:e1[2] + 1])
+    a, b = w0 - e0, w1 - e0 + 1
+    return w0, w1, clear[a[0]:b[0], a[1]:b[1], a[2]:b[2]]
 
 
 def assemble(plan: Plan, counts: np.ndarray, table: np.ndarray, clear: np.ndarray) -> Grid:

@@ -799,12 +799,20 @@ def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.nda
     moved = Shift(table_at + 2 * tail_run, table_at + 2 * (tail_run + d), 2 * (n_runs - tail_run),
                   (int(row_first[-1]) + nz, tail_cell), d)
     changed = [(table_at + 2 * int(begin[0]), moved.dst)]
-    if not np.array_equal(old_counts > 0, counts > 0):  # cells emptied or filled: their clear distances
-        clear = world_grid.clearance(plan, head[:, 1] > 0).view(np.uint32)
-        if not np.array_equal(clear, head[:, 2]):
-            head[:, 2] = clear
-            return [(0, table_at), *changed, (moved.dst, len(out))], None  # (the header written whole)
-    changed.append((first_word, 4 * moved.cells[0]))
+    last_word = 4 * moved.cells[0]
+    if not np.array_equal(old_counts > 0, counts > 0):  # cells emptied or filled: the clear distances
+        listed = head[:, 1] > 0
+        n_listed, n_box = int(listed.sum()), int((counts > 0).sum())
+        if n_listed == 0 or (n_listed == n_box and not (old_counts > 0).any()):  # (none listed: FAR)
+            head[:, 2] = world_grid.clearance(plan, listed).view(np.uint32)
+            first_word, last_word = 0, table_at
+        else:  # near them (grid.clearance_near), in the header's range
+            c0, c1, clear = world_grid.clearance_near(plan, listed, w0, w0 + wdims - 1)
+            grid_head = head.reshape(*(int(v) for v in dims), 4)
+            grid_head[c0[0]:c1[0] + 1, c0[1]:c1[1] + 1, c0[2]:c1[2] + 1, 2] = clear.view(np.uint32)
+            first_word = min(first_word, 4 * int(np.ravel_multi_index(tuple(c0), tuple(dims))))
+            last_word = max(last_word, 4 * (int(np.ravel_multi_index(tuple(c1), tuple(dims))) + 1))
+    changed.append((first_word, last_word))
     return changed, moved if d else None  # (no shift: nothing past the box moved)
 
 

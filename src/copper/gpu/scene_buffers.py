@@ -154,30 +154,28 @@ class SceneBuffers:
                 fresh = None
                 queue.write_buffer(self.insts, a * INST_FLOATS * 4, program.data[a:b])
                 queue.write_buffer(self.materials, a * MATERIAL.nbytes, self._materials[a:b])
-        if shift is not None and shift.count:  # the old tail, kept before the ranges overwrite it
-            if self._tail is None or self._tail.size < 4 * shift.count:  # (bound nowhere: no generation)
-                self._tail = self.device.create_buffer(size=1 << (4 * shift.count - 1).bit_length(),
-                                                       usage=wgpu.BufferUsage.COPY_SRC | wgpu.BufferUsage.COPY_DST)
-            enc = self.device.create_command_encoder()
-            enc.copy_buffer_to_buffer(self.grid, 4 * shift.src, self._tail, 0, 4 * shift.count)
-            queue.submit([enc.finish()])
+        if shift is not None:  # the old grid's tail moved first; the ranges then hold what else changed
+            self._shift_tail(shift)
         self.uploaded = 0
         for a, b in what.words:
             if min(b, len(cells.words)) > a:
                 queue.write_buffer(self.grid, a * 4, cells.words[a:b])
                 self.uploaded += 4 * (min(b, len(cells.words)) - a)
-        if shift is not None:
-            self._shift_tail(shift)
         if program.count != count:  # (a splice: the header's count)
             self._write_info(program, cells)
         self.program, self.cells = program, cells
         return True
 
     def _shift_tail(self, shift: incremental.Shift) -> None:
-        """The rest of ``shift`` on the GPU: the kept tail put at its new place, and the header's first runs
-        after the splice raised, in place of uploading both (at 100000 primitives, 10 to 30 MB an add)."""
+        """``shift`` made on the GPU, before the patch's ranges are written: the old grid's tail put at its new
+        place (through a scratch buffer: a copy may not overlap itself) and the header's first runs after the
+        splice raised, in place of uploading both (at 100000 primitives, 10 to 30 MB an add)."""
         enc = self.device.create_command_encoder()
         if shift.count:
+            if self._tail is None or self._tail.size < 4 * shift.count:  # (bound nowhere: no generation)
+                self._tail = self.device.create_buffer(size=1 << (4 * shift.count - 1).bit_length(),
+                                                       usage=wgpu.BufferUsage.COPY_SRC | wgpu.BufferUsage.COPY_DST)
+            enc.copy_buffer_to_buffer(self.grid, 4 * shift.src, self._tail, 0, 4 * shift.count)
             enc.copy_buffer_to_buffer(self._tail, 0, self.grid, 4 * shift.dst, 4 * shift.count)
         first, end = shift.cells
         if end > first:
