@@ -5,7 +5,7 @@
 #   git archive 4f82530 src benchmarks > .gpu/old.tar      (before the viewport shading: issue 13's baseline)
 #   git archive meshtex-buffer src benchmarks > .gpu/buffer.tar   (the mesh grid in a buffer: measuring only)
 # then on the GPU machine, in three commands (each under the 10-minute limit):
-#   source .gpu/env.sh; bash benchmarks/gpu_session.sh a      (then b, then c)
+#   source .gpu/env.sh; bash benchmarks/gpu_session.sh a      (then b, then c; d: see its comment)
 set -u
 PART=${1:-a}
 O=$OUT/gpu3$PART; mkdir -p $O
@@ -34,6 +34,13 @@ elif [ $PART = b ]; then
   at head 400 mesh-render python3 benchmarks/interleave.py --rounds 3 --per "render $S: the primitive by the kinds pipeline" $R/base $R/head $R/buffer -- benchmarks/bench_mesh_import.py --paths gpu --triangles ${TRI:-1000000} --resolution ${RES:-256} --render $S --around 1000 --frames ${F:-50}
   # 14: frames and edits at 1000 and 10000 (now)
   at head 100 scale-10k $B --frames ${F:-30} --scenes mixed,clustered --n 1000,10000 --floor on --modes copper --json $O/scale-10k.json
+elif [ $PART = d ]; then
+  # 14: edits at 100000 with and without the GPU's shift of the grid's tail (pack head.tar at 9458b33's
+  # successor, base.tar at af29796), interleaved; then the CPU side alone on the GPU machine's CPU
+  E="$B --frames ${F:-20} --scenes mixed --n ${N:-100000} --floor on --modes copper"
+  at base 120 edits-base $E; at head 120 edits-shift $E; at base 120 edits-base2 $E; at head 120 edits-shift2 $E
+  at base 120 cpu-base python3 benchmarks/bench_edit_cpu.py --n ${N:-100000} --reps 5 --drag 10
+  at head 120 cpu-shift python3 benchmarks/bench_edit_cpu.py --n ${N:-100000} --reps 5 --drag 10
 else
   # 14: mixed 100000 now and at the session's start (the grid's cells), and its parts
   at head 150 mixed-100k $B --frames ${F:-20} --scenes mixed --n 100000 --floor on --modes copper --json $O/mixed-100k.json
