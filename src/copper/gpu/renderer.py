@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass
@@ -400,9 +401,9 @@ class Renderer:
     def _race(self, special, base=None) -> bool:
         """Whether ``special`` draws the current scene faster than ``base`` (None: the interpreter): a few
         frames of each at RACE_PIXELS with the current view, interleaved, least wall time to a finished
-        frame. Each timing draws the frame as many times as fill about RACE_SECONDS (at most RACE_REPEAT)
-        in one submission, so that on a fast GPU, where one such frame takes microseconds, the frames
-        rather than the submit and the wait decide."""
+        frame (:meth:`_faster`). Each timing draws the frame as many times as fill about RACE_SECONDS in one
+        submission, so that on a fast GPU, where one such frame takes microseconds, the frames rather than
+        the submit and the wait decide."""
         w, h = self.size
         s = math.sqrt(self.RACE_PIXELS / max(w * h, 1))
         size = (max(1, round(w * s)), max(1, round(h * s)))
@@ -411,17 +412,26 @@ class Renderer:
         draws = [self._offscreen(p, size, params) for p in (base or self.pipeline, special)]
         for draw in draws:  # both warmed up
             draw()
-        t0 = time.perf_counter()
-        draws[0]()  # how long a frame takes with its submit and wait
-        repeat = int(min(self.RACE_REPEAT, max(1, self.RACE_SECONDS // max(time.perf_counter() - t0, 1e-6))))
+
+        def timed(draw):
+            def seconds(repeat: int) -> float:
+                t0 = time.perf_counter()
+                draw(repeat)
+                return time.perf_counter() - t0
+            return seconds
+        return self._faster(*map(timed, draws))
+
+    def _faster(self, base, other) -> bool:
+        """Whether ``other`` draws faster than ``base`` (each a function of a repeat count giving seconds):
+        RACE_ROUNDS timings of each, interleaved, each repeating the frame as many times as fill about
+        RACE_SECONDS (at most RACE_REPEAT, from one timing of ``base`` drawn once), least times compared:
+        on a shared machine other work only ever adds to a frame, and the median of five still picked the
+        slower one under a load of 9 (docs/performance.md)."""
+        repeat = int(min(self.RACE_REPEAT, max(1, self.RACE_SECONDS // max(base(1), 1e-6))))
         times = [[], []]
         for r in range(self.RACE_ROUNDS):
             for j in (0, 1) if r % 2 else (1, 0):
-                t0 = time.perf_counter()
-                draws[j](repeat)
-                times[j].append(time.perf_counter() - t0)
-        # the least time of each: on a shared machine other work only ever adds to a frame, and the
-        # median of five still picked the slower one under a load of 9 (docs/performance.md)
+                times[j].append((base, other)[j](repeat))
         return min(times[1]) < min(times[0])
 
     def _race_frames(self, split, fused) -> bool:
@@ -429,18 +439,11 @@ class Renderer:
         pass, the clear of its tiles and the listed tiles), both whole frames of the current scene and
         view at the frame's own size, into the frame's own targets (drawing a frame again leaves them as
         they were: it reads one mean and writes the other). Each timing repeats the frame to about
-        RACE_SECONDS in one submission, as :meth:`_race` does. Not at RACE_PIXELS: there a frame is a few
+        RACE_SECONDS in one submission (:meth:`_faster`). Not at RACE_PIXELS: there a frame is a few
         microseconds of GPU work under the dispatches' own latency, which the fused pass saves whatever
         the frame's own size does."""
-        draw = self._draw
-        draw(fused)  # warmed up (split was: it was timed to get here)
-        once = draw(split)
-        repeat = int(min(self.RACE_REPEAT, max(1, self.RACE_SECONDS // max(once, 1e-6))))
-        times = [[], []]
-        for r in range(self.RACE_ROUNDS):
-            for j in (0, 1) if r % 2 else (1, 0):
-                times[j].append(draw((split, fused)[j], repeat))
-        return min(times[1]) < min(times[0])
+        self._draw(fused)  # warmed up (split was: it was timed to get here)
+        return self._faster(*(functools.partial(self._draw, p) for p in (split, fused)))
 
     def _draw(self, pipeline, repeat: int = 1) -> float:
         """Seconds to draw the current frame ``repeat`` times with ``pipeline`` (split or fused) in one

@@ -1,10 +1,10 @@
 // The renderer (docs/shading.md). `render_pixel`: one invocation per pixel sphere-traces one sample of the
-// scene at this frame's offset inside the pixel, shades it in linear light, tone maps it and adds it to the
-// pixel's running mean; the first frame's sample sits at the pixel centre and also writes the depth
+// scene at this frame's offset inside the pixel, shades it in linear light, tone maps it and folds it into
+// the pixel's running mean; the first frame's sample sits at the pixel centre and also writes the depth
 // (distance along the ray, world units) and the id of what it hit (floor 0, background -1), so picking
 // stays exact. `plain` runs it on every pixel without the scene and lists the tiles that need it; `render`
-// runs it on those (or `fused` does both in one pass). Without a selection the pixel's mean, encoded to sRGB, is stored there too; with one,
-// `resolve` stores it with the selection's outline.
+// runs it on those (or `fused` does both in one pass). Without a selection the pixel's mean, encoded to
+// sRGB, is stored there too; with one, `resolve` stores it with the selection's outline.
 //
 // Every length is relative to the scene's size and the camera (params.scale), so scenes of 0.001 and of
 // 10000 units render alike.
