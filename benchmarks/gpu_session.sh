@@ -6,11 +6,13 @@
 #   git archive meshtex-buffer src benchmarks > .gpu/buffer.tar   (the mesh grid in a buffer: measuring only)
 # then on the GPU machine, in three commands (each under the 10-minute limit):
 #   source .gpu/env.sh; bash benchmarks/gpu_session.sh a      (then b, then c; d: see its comment)
+# Parts e and f are the fourth session's (partial frames): pack head.tar from main as it lands and
+#   git archive 6334da1 src benchmarks > .gpu/start.tar    (the fourth session's start)
 set -u
 PART=${1:-a}
 O=$OUT/gpu3$PART; mkdir -p $O
 R=${ROOT:-/tmp/gs}; rm -rf $R
-for d in head base old buffer; do [ -f .gpu/$d.tar ] && mkdir -p $R/$d && tar xf .gpu/$d.tar -C $R/$d; done
+for d in head base old buffer start; do [ -f .gpu/$d.tar ] && mkdir -p $R/$d && tar xf .gpu/$d.tar -C $R/$d; done
 cd $R/head; export PYTHONPATH=/tmp/site:$R/head/src
 python3 -c "import wgpu; print(wgpu.gpu.request_adapter_sync(power_preference='high-performance').info)" > $O/adapter.txt 2>&1
 nvidia-smi >> $O/adapter.txt 2>&1
@@ -19,7 +21,20 @@ B="python3 -m copper bench --size $S"
 t() { local s=$1 n=$2; shift 2; echo "== $n" ; local t0=$SECONDS; timeout $s "$@" > $O/$n.txt 2>&1; echo "rc $? in $((SECONDS - t0)) s" >> $O/$n.txt; tail -${TAIL:-20} $O/$n.txt; }
 at() { local w=$1; shift; (cd $R/$w && PYTHONPATH=/tmp/site:$R/$w/src t "$@"); }
 shade() { at $1 40 shade-$2 $B --frames ${F:-100} --scenes mixed --n 1000 --modes copper --floor on,off --no-edits --json $O/shade-$2.json; }
-if [ $PART = a ]; then
+if [ $PART = e ]; then
+  # 14: frames, edits and drags at 1000 and 10000, now (partial frames) and at the session's start, twice
+  K="$B --frames ${F:-30} --scenes row,mixed,clustered --n 1000,10000 --floor on --modes copper"
+  at head 150 scale-10k $K --json $O/scale-10k.json; at start 150 scale-10k-start $K --json $O/scale-10k-start.json
+  at head 150 scale-10k-2 $K; at start 150 scale-10k-start-2 $K
+elif [ $PART = f ]; then
+  # 14: 100000 objects, now and at the session's start; then the CPU side alone on this host
+  at head 150 mixed-100k $B --frames ${F:-20} --scenes mixed --n ${N:-100000} --floor on --modes copper --json $O/mixed-100k.json
+  at start 150 mixed-100k-start $B --frames ${F:-20} --scenes mixed --n ${N:-100000} --floor on --modes copper
+  at head 200 rc-100k $B --frames ${F:-20} --scenes row,clustered --n ${N:-100000} --floor on --modes copper --json $O/rc-100k.json
+  at head 100 cpu $(echo python3 benchmarks/bench_edit_cpu.py --n 10000,${N:-100000} --reps 5 --drag 10)
+  # 18: the row against seed-compute
+  at head 80 spec-row $B --frames ${F:-30} --scenes row --n 1,5,20,50,200 --floor off,on --modes copper,seed-compute --seed-max-n 200 --no-edits --json $O/spec-row.json
+elif [ $PART = a ]; then
   # 13: the shading's cost against 4f82530 (old), interleaved with now (head)
   shade head new; shade old old; shade head new2; shade old old2
   at head 60 shading-parts python3 benchmarks/shading_parts.py --scene mixed --n 1000 --size $S --frames 100 --count

@@ -256,7 +256,15 @@ def test_a_box_of_cells_with_new_run_counts_is_spliced_into_the_words_in_place(c
         new = dict(zip(np.ravel_multi_index(box.T, tuple(dims)).tolist(), np.split(table, np.cumsum(counts)[:-1])))
         lists = [new.get(c, old[c]) for c in range(n_cells)]
         before = cells.words.copy()
-        got, shift = incremental._splice(cells, w0, wdims, counts, table)
+        got, shift, flipped = incremental._splice(cells, w0, wdims, counts, table)
+        # the box of cells filled or emptied (around which the clear distances, and the pixels, change)
+        was_listed = head[:, 1] > 0
+        now_listed = np.array([len(x) for x in lists]) > 0
+        at = np.stack(np.unravel_index(np.flatnonzero(was_listed != now_listed), tuple(dims)), axis=1)
+        if len(at):
+            assert flipped is not None and (flipped[0] == at.min(axis=0)).all() and (flipped[1] == at.max(axis=0)).all()
+        else:
+            assert flipped is None
         buffers.add(cells.words.base.ctypes.data if cells.words.base is not None else None)
         n = np.array([len(x) for x in lists])
         want_head = np.stack([np.cumsum(n) - n, n, world_grid.clearance(plan, n > 0).view(np.uint32),
@@ -280,3 +288,83 @@ def test_a_box_of_cells_with_new_run_counts_is_spliced_into_the_words_in_place(c
     assert len(buffers) <= 3, buffers  # (grown with room: not a new buffer at every splice)
     # the tails moved on the GPU: the ranges hold the boxes' cells and runs, not every word after them
     assert shifted >= 3 and uploaded < 0.5 * 8 * len(cells.words), (shifted, uploaded, len(cells.words))
+
+
+PARTIAL_SIZE = (128, 72)
+
+
+def _drawn(renderer, scene, selected=frozenset()):
+    renderer.update(scene, frozenset(selected))
+    enc = renderer.device.create_command_encoder()
+    renderer.encode(enc)
+    renderer.device.queue.submit([enc.finish()])
+    return renderer.read()
+
+
+def _renderers(partial_frames=(True, False)):
+    from copper.gpu.renderer import Renderer
+    out = []
+    for on in partial_frames:
+        r = Renderer()
+        r.specialiser = None  # (both draw with the interpreter: the same code, so the same bits)
+        r.partial_frames = on
+        r.resize(PARTIAL_SIZE)
+        out.append(r)
+    return out
+
+
+def _same_frames(a, b, what):
+    assert np.array_equal(a.color, b.color), (what, np.abs(a.color.astype(int) - b.color.astype(int)).max())
+    assert np.array_equal(a.ids, b.ids), what
+    assert np.array_equal(a.depth, b.depth), what
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_partial_frames_after_random_edits_are_the_full_frames(seed):
+    """After each random edit (the modeler's kinds, the selection too), a first sample drawn partially
+    (only the pixels whose rays pass near where the field changed) is bit for bit the full frame."""
+    scene = scenes.build("mixed", 1200, True, PARTIAL_SIZE)
+    partial, full = _renderers()
+    rng = np.random.default_rng(seed)
+    selected: set = set()
+    _same_frames(_drawn(partial, scene), _drawn(full, scene), "first")
+    kinds = []
+    for _ in range(14):
+        what = _edit(rng, scene, selected)
+        _same_frames(_drawn(partial, scene, selected), _drawn(full, scene, selected), what)
+        assert not full.partial
+        if partial.partial:
+            kinds.append(what)
+    assert len(kinds) >= 6, kinds  # (most edits are patched, the view unchanged: drawn partially)
+
+
+def test_a_partial_frame_redraws_every_pixel_an_edit_changed_and_few_others():
+    """A move (its shadow on the floor and the objects below), an add and a delete: the pixels a partial
+    frame keeps (marked beforehand) are none of those that differ from the frame before, and most of the
+    image; the others are the full frame's."""
+    scene = scenes.build("mixed", 1200, True, PARTIAL_SIZE)
+    (r,) = _renderers((True,))
+    (full,) = _renderers((False,))
+    before = _drawn(r, scene)
+    ids, counts = np.unique(before.ids[before.ids > 0], return_counts=True)
+    seen = int(ids[np.argmax(counts)])  # (the object that covers the most pixels)
+    target = next(n for n in scene.root.children if n.id == seen)
+    mark = np.array([255, 0, 255, 255], np.uint8)
+    w, h = PARTIAL_SIZE
+    edits = [lambda: setattr(target, "position", tuple(np.add(target.position, (0.4, 0.0, 0.3)))),
+             lambda: scene.add(Sphere(0.6, position=tuple(np.add(target.position, (0.0, 0.9, 0.0))))),
+             lambda: scene.remove(scene.root.children[-1])]
+    for edit in edits:
+        edit()
+        r.device.queue.write_texture({"texture": r.targets["color"]}, np.tile(mark, w * h).tobytes(),
+                                     {"bytes_per_row": 4 * w, "rows_per_image": h}, (w, h, 1))
+        got = _drawn(r, scene)
+        assert r.partial
+        want = _drawn(full, scene)
+        kept = (got.color == mark).all(axis=2)
+        changed = (want.color != before.color).any(axis=2)
+        assert changed.sum() > 10  # (the edit shows)
+        assert not (kept & changed).any(), int((kept & changed).sum())
+        assert np.array_equal(got.color[~kept], want.color[~kept])
+        assert kept.mean() > 0.5, kept.mean()
+        before = want

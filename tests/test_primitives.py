@@ -175,7 +175,7 @@ def test_one_interpreter_template_gives_both_variants():
 
 
 def test_layouts_follow_wgsl_alignment():
-    assert INST.nbytes == 128 and SCENE_INFO.nbytes == 64 and RENDER_PARAMS.nbytes == 240
+    assert INST.nbytes == 128 and SCENE_INFO.nbytes == 64 and RENDER_PARAMS.nbytes == 272
     assert SCENE_INFO.dtype.fields["dims"][1] == 16  # a vec4 after three u32 is aligned to 16
     s = layout.Struct("Probe", [("a", "vec3f", ""), ("b", "f32", ""), ("c", "vec2u", ""), ("d", "vec3i", "")])
     assert [s.dtype.fields[n][1] for n in "abcd"] == [0, 12, 16, 32] and s.nbytes == 48

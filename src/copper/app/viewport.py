@@ -35,6 +35,10 @@ class Viewport:
         self.renderer = Renderer(device)
         self.dirty = True  # the scene or view changed since the last render
         self.full_render_ms = 0.0  # the last full-size render's frame time, which sets the scale
+        # ... and the last partial one's (an edit with the view still: Renderer.partial), which a drag of
+        # the gizmo or a slider takes
+        self.partial_ms = 0.0
+        self._view_key = None  # the view of the last frame rendered (the camera, the light, the settings)
         self.rendered_scale = 0
         self.samples = 0  # summed in the image on screen; 0: nothing rendered yet
         self._still_key = None  # what the image on screen shows (scene, selection, view, size, scale)
@@ -73,8 +77,11 @@ class Viewport:
         w, h = self.canvas.get_logical_size()
         return max(float(w), 1.0), max(float(h), 1.0)
 
-    def render_scale(self, interacting: bool) -> int:
-        """How many canvas pixels one rendered pixel spans this frame (1 unless slow and interacting)."""
+    def render_scale(self, interacting: bool, view_still: bool = False) -> int:
+        """How many canvas pixels one rendered pixel spans this frame (1 unless slow and interacting; an
+        edit with the view still draws partial frames, and stays sharp while they are in budget)."""
+        if view_still and self.partial_ms <= self.FRAME_BUDGET_MS and self.rendered_scale == 1:
+            return 1
         if not interacting or self.full_render_ms <= self.FRAME_BUDGET_MS:
             return 1
         return int(min(4, np.ceil(np.sqrt(self.full_render_ms / self.FRAME_BUDGET_MS))))
@@ -88,7 +95,9 @@ class Viewport:
         on screen and ``error`` set, so the GUI goes on drawing.
         """
         physical = tuple(max(1, int(v)) for v in self.canvas.get_physical_size())
-        scale = self.render_scale(interacting)
+        view = (physical, scene.floor, tuple(scene.camera.field_values().values()),
+                tuple(scene.light.field_values().values()), tuple(scene.render.field_values().values()))
+        scale = self.render_scale(interacting, view == self._view_key)
         size = tuple(max(1, -(-v // scale)) for v in physical)
         if self.renderer.size != size and not frozen:
             self.renderer.resize(size)
@@ -111,7 +120,7 @@ class Viewport:
                 rendered = False
                 self.samples = 0
             self.dirty = False
-            self._still_key = key
+            self._still_key, self._view_key = key, view
         enc = self.device.create_command_encoder()
         if rendered:
             tw = None
@@ -155,7 +164,9 @@ class Viewport:
         s["cpu_ms"] = (now - t0) * 1000
         if rendered:
             s["render_ms"] = s["cpu_ms"]
-            if scale == 1:
+            if scale == 1 and self.renderer.partial:
+                self.partial_ms = s["cpu_ms"]
+            elif scale == 1:
                 self.full_render_ms = s["cpu_ms"]
         s["frames"] += 1
         self._frame_times = [t for t in self._frame_times if now - t < 1.0] + [now]

@@ -186,11 +186,16 @@ def shadow_reach(program: Program) -> float:
 def reach(items, rows: np.ndarray, plan: Plan) -> tuple[np.ndarray, np.ndarray]:
     """The first and last cells (inclusive, (m, 3)) that the boxes of items ``rows``, grown by the margin
     and 1.25 k, reach."""
-    grow = (plan.margin + SMOOTH_REACH * items.k[rows])[:, None]
-    corners = np.concatenate([items.lo[rows] - grow, items.hi[rows] + grow])
+    return reach_cells(plan, items.lo[rows], items.hi[rows], items.k[rows])
+
+
+def reach_cells(plan: Plan, lo: np.ndarray, hi: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``reach`` of boxes ``lo .. hi`` ((m, 3) each) of smooth radius ``k``."""
+    grow = (plan.margin + SMOOTH_REACH * k)[:, None]
+    corners = np.concatenate([lo - grow, hi + grow])
     # (clipped before the cast: an unbounded box's corners lie far beyond any integer)
     corners = np.clip(np.floor((corners - plan.lo) / plan.cell), 0, plan.dims - 1).astype(np.int64)
-    return corners[:len(rows)], corners[len(rows):]
+    return corners[:len(lo)], corners[len(lo):]
 
 
 def plan(program: Program, exact_within: float = 0.0) -> Plan | None:

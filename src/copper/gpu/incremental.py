@@ -105,6 +105,9 @@ class Patch:
     words: list[tuple[int, int]] | None
     spliced: tuple[int, int, int] | None = None  # rows (at, taken out, put in) where instructions moved
     shift: Shift | None = None
+    # where the scene's field may differ from before: world boxes (lo, hi) outside which every point's
+    # distance, colour and id are what they were; None: anywhere (the renderer redraws all of it)
+    region: list[tuple[np.ndarray, np.ndarray]] | None = None
 
     def upload_all(self) -> list[tuple[int, int]] | None:
         """The word ranges with the shift's among them (what to upload where the old grid is not kept)."""
@@ -132,13 +135,15 @@ def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, se
         if done is None:
             return None
         program, cells, more = done
+        region = None if spliced.region is None or more.region is None else spliced.region + more.region
         if more.words == [] and more.shift is None:  # (the splice's shift stands where nothing follows it)
-            return program, cells, Patch(spliced.rows + more.rows, spliced.words, spliced.spliced, spliced.shift)
+            return program, cells, Patch(spliced.rows + more.rows, spliced.words, spliced.spliced, spliced.shift,
+                                         region)
         first, then = spliced.upload_all(), more.upload_all()
         words = None if first is None or then is None else first + then
-        return program, cells, Patch(spliced.rows + more.rows, words, spliced.spliced)
+        return program, cells, Patch(spliced.rows + more.rows, words, spliced.spliced, region=region)
     if not changes and not set(selected) ^ set(selected_before):
-        return program, cells, Patch([], [])
+        return program, cells, Patch([], [], region=[])
     find = _finder(program, changes)
     reached: set[int] = set()  # tree indices whose own fields changed
     moved: list[int] = []  # tree indices whose transform changed
@@ -168,7 +173,7 @@ def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, se
             return None
         reached.update(hit.tolist())
     if not reached:
-        return program, cells, Patch([], [])
+        return program, cells, Patch([], [], region=[])
     subtree = _subtrees(tree, moved)
     own = sorted(reached | set(subtree))
     before = {i: (tree.lo[i].copy(), tree.hi[i].copy(), float(tree.k[i]), int(tree.op[i])) for i in own}
@@ -183,6 +188,7 @@ def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, se
     touched = touched[touched >= 0]
     node_of = items.node[touched]
     old_op = items.op[touched].copy()
+    old_boxes = (items.lo[touched].copy(), items.hi[touched].copy(), items.k[touched].copy())
     items.lo[touched], items.hi[touched] = tree.lo[node_of], tree.hi[node_of]
     items.op[touched], items.k[touched] = tree.op[node_of], tree.k[node_of]
     ranges = _ranges(rows)
@@ -193,7 +199,31 @@ def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, se
     done = _patch_grid(program, cells, touched, old_op)
     if done is None:
         return program, world_grid.build(program, exact_within), Patch(ranges, None)
-    return program, cells, Patch(ranges, done[0], shift=done[1])
+    inter = world_grid.INTERSECT
+    region = None if ((old_op == inter) | (items.op[touched] == inter)).any() else _region(
+        cells.plan, *(np.concatenate(pair) for pair in zip(old_boxes, (
+            items.lo[touched], items.hi[touched], items.k[touched]))), done[2])
+    return program, cells, Patch(ranges, done[0], shift=done[1], region=region)
+
+
+FAR_OUT = 1e20  # world units: a region's side on the grid's edge, whose cells hold every point beyond it
+
+
+def _region(plan: world_grid.Plan, lo: np.ndarray, hi: np.ndarray, k: np.ndarray, flipped: tuple | None) -> list:
+    """Patch.region of items whose boxes were or are ``lo .. hi`` (smooth radius ``k``): the cells they
+    reach (grid.reach) and those within CLEAR_CELLS of the cells ``flipped`` (first, last) filled or
+    emptied, whose clear distances changed, as one world box; a side on the grid's edge reaches out for
+    ever (a point outside the grid reads the cell nearest it)."""
+    shown = (lo <= hi).all(axis=1)  # (an empty item's box is turned inside out: it draws nothing)
+    boxes = [world_grid.reach_cells(plan, lo[shown], hi[shown], k[shown])] if shown.any() else []
+    if flipped is not None:
+        boxes.append((flipped[0][None] - world_grid.CLEAR_CELLS, flipped[1][None] + world_grid.CLEAR_CELLS))
+    if not boxes:
+        return []
+    c0 = np.maximum(np.concatenate([b[0] for b in boxes]).min(axis=0), 0)
+    c1 = np.minimum(np.concatenate([b[1] for b in boxes]).max(axis=0), plan.dims - 1)
+    wlo, whi = plan.lo + c0 * plan.cell, plan.lo + (c1 + 1) * plan.cell
+    return [(np.where(c0 == 0, -FAR_OUT, wlo), np.where(c1 == plan.dims - 1, FAR_OUT, whi))]
 
 
 def prepare(program: Program, cells: world_grid.Grid | None = None) -> None:
@@ -282,7 +312,7 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
         if names - STRUCTURE:
             rest.append((node, names - STRUCTURE))
     if not r + n_new:
-        return cells, Patch([], []), rest
+        return cells, Patch([], [], region=[]), rest
     inter = OP_CODES["intersect"]
     if (r + n_new > MAX_SPLICE or tree.group[1 + a:1 + a + r].any() or (tree.op[1 + a:1 + a + r] == inter).any()
             or not all(isinstance(c, Primitive) and c.op != "intersect" and not c.modifiers for c in inserted)):
@@ -302,6 +332,7 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     # the tree: new rows at ``at``, every index past the removed ones moved by delta
     fresh = np.arange(at, at + n_new)
     gone_boxes = [(tree.lo[i].copy(), tree.hi[i].copy(), float(tree.k[i]), int(tree.op[i])) for i in range(at, at + r)]
+    out_boxes = (tree.lo[at:at + r].copy(), tree.hi[at:at + r].copy(), tree.k[at:at + r].copy())
     for cache in ("_index", "_item_of"):
         tree.__dict__.pop(cache, None)
     n = len(tree.nodes)
@@ -406,15 +437,17 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
             table[moved_runs, 1] += step
             words.append((table_at + 2 * int(moved_runs[0]), len(cells.words)))
     near = [c for c in near if len(c)]
+    # (what was taken out and what was put in: plain primitives, none an intersection)
+    boxes = [np.concatenate(pair) for pair in zip(out_boxes, (tree.lo[fresh], tree.hi[fresh], tree.k[fresh]))]
     if near:
         corners = np.concatenate(near)
         w0, w1 = corners.min(axis=0), corners.max(axis=0)
         counts, runs = world_grid.window_runs(program, plan, w0, w1 - w0 + 1)
-        more, shift = _splice(cells, w0, w1 - w0 + 1, counts, runs)
+        more, shift, flipped = _splice(cells, w0, w1 - w0 + 1, counts, runs)
         if words and shift is not None:  # (the runs moved above changed in the tail: it is uploaded)
             more, shift = more + shift.ranges(), None
-        return cells, Patch(splice.rows, words + more, splice.spliced, shift), rest
-    return cells, Patch(splice.rows, words, splice.spliced), rest
+        return cells, Patch(splice.rows, words + more, splice.spliced, shift, _region(plan, *boxes, flipped)), rest
+    return cells, Patch(splice.rows, words, splice.spliced, region=_region(plan, *boxes, None)), rest
 
 
 FEW = 16  # edits of at most this many nodes find them by their ids, without indexing the whole tree
@@ -706,10 +739,10 @@ def _same_bounds(a, b) -> bool:
 
 
 def _patch_grid(program: Program, cells: world_grid.Grid, touched: np.ndarray, old_op
-                ) -> tuple[list, Shift | None] | None:
+                ) -> tuple[list, Shift | None, tuple | None] | None:
     """List again the box of cells that items ``touched`` reached before or reach now (their ops were
-    ``old_op``), splicing it into ``cells`` (in place); the word ranges that changed and the tail's shift
-    (``_splice``), or None to rebuild."""
+    ``old_op``), splicing it into ``cells`` (in place); the word ranges that changed, the tail's shift
+    and the cells filled or emptied (``_splice``), or None to rebuild."""
     plan, items = cells.plan, program.items
     leaf, empty = world_grid.leaves(items, plan.cell, touched)
     inter = world_grid.INTERSECT
@@ -723,7 +756,7 @@ def _patch_grid(program: Program, cells: world_grid.Grid, touched: np.ndarray, o
         new_first[listed], new_last[listed] = world_grid.reach(items, touched[listed], plan)
     same = (was == listed) & ~(listed & ((old_first != new_first) | (old_last != new_last)).any(axis=1))
     if same.all():
-        return [], None
+        return [], None, None
     lows = np.concatenate([old_first[was & ~same], new_first[listed & ~same]])
     highs = np.concatenate([old_last[was & ~same], new_last[listed & ~same]])
     plan.listed[touched] = listed
@@ -735,10 +768,11 @@ def _patch_grid(program: Program, cells: world_grid.Grid, touched: np.ndarray, o
 
 
 def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.ndarray
-            ) -> tuple[list, Shift | None]:
+            ) -> tuple[list, Shift | None, tuple | None]:
     """Put the runs of the box of cells ``w0 .. w0 + wdims - 1`` in ``cells.words``: the ranges changed
-    up to the end of the box's last row, and how the rest moved (a Shift; None: it did not, or it is
-    among the ranges)."""
+    up to the end of the box's last row, how the rest moved (a Shift; None: it did not, or it is among
+    the ranges) and the box of cells (first, last) that were filled or emptied (None: none was), near
+    which the clear distances changed."""
     plan = cells.plan
     dims = plan.dims
     n_cells = int(np.prod(dims))
@@ -764,7 +798,7 @@ def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.nda
                 if not np.array_equal(words[lo:lo + len(new)], new):
                     words[lo:lo + len(new)] = new
                     changed.append((lo, lo + len(new)))
-        return changed, None
+        return changed, None, None
     # the rows' runs change in number: the runs between and after them move (in place, where the words'
     # buffer has room; runs are two words) and the header's first runs after each row by as much
     n_runs = (len(words) - table_at) // 2
@@ -800,7 +834,11 @@ def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.nda
                   (int(row_first[-1]) + nz, tail_cell), d)
     changed = [(table_at + 2 * int(begin[0]), moved.dst)]
     last_word = 4 * moved.cells[0]
+    flipped = None
     if not np.array_equal(old_counts > 0, counts > 0):  # cells emptied or filled: the clear distances
+        at_box = np.stack(np.unravel_index(np.flatnonzero((old_counts > 0) != (counts > 0)),
+                                           (int(wdims[0]), int(wdims[1]), nz)), axis=1) + w0
+        flipped = (at_box.min(axis=0), at_box.max(axis=0))
         listed = head[:, 1] > 0
         n_listed, n_box = int(listed.sum()), int((counts > 0).sum())
         if n_listed == 0 or (n_listed == n_box and not (old_counts > 0).any()):  # (none listed: FAR)
@@ -813,7 +851,7 @@ def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.nda
             first_word = min(first_word, 4 * int(np.ravel_multi_index(tuple(c0), tuple(dims))))
             last_word = max(last_word, 4 * (int(np.ravel_multi_index(tuple(c1), tuple(dims))) + 1))
     changed.append((first_word, last_word))
-    return changed, moved if d else None  # (no shift: nothing past the box moved)
+    return changed, moved if d else None, flipped  # (no shift: nothing past the box moved)
 
 
 ROOM = 1.25  # arrays that a splice moved keep this much room to grow in place

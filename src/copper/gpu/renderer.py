@@ -20,7 +20,7 @@ from .scene_buffers import SceneBuffers
 from .specialise import Specialiser
 
 WORKGROUP = 8
-FLAG_FLOOR, FLAG_SHADOWS, FLAG_AO, FLAG_OUTLINE, FLAG_UNBOUNDED = 1, 2, 4, 8, 16
+FLAG_FLOOR, FLAG_SHADOWS, FLAG_AO, FLAG_OUTLINE, FLAG_UNBOUNDED, FLAG_PARTIAL = 1, 2, 4, 8, 16, 32
 MAX_SIZE = 8192
 MAX_SAMPLES = 4096
 PARAMS = Struct("RenderParams", [
@@ -37,9 +37,11 @@ PARAMS = Struct("RenderParams", [
     ("scale", "vec4f", "world units: x floor grid spacing, y far, z shadow and occlusion reach, w floor height"),
     ("shade", "vec4f", "x exposure, y ambient, z occlusion strength, w occlusion radius (world units)"),
     ("jitter", "vec4f", "xy: this frame's sample in its pixel (0.5, 0.5: centre); z: occlusion tap offset"),
+    ("dirty_lo", "vec4f", "FLAG_PARTIAL: the world box outside which the scene is as it was drawn; w: its margin"),
+    ("dirty_hi", "vec4f", ""),
     ("size", "vec2u", ""),
     ("max_steps", "u32", ""),
-    ("flags", "u32", "FLAG_FLOOR | FLAG_SHADOWS | FLAG_AO | FLAG_OUTLINE | FLAG_UNBOUNDED"),
+    ("flags", "u32", "FLAG_FLOOR | FLAG_SHADOWS | FLAG_AO | FLAG_OUTLINE | FLAG_UNBOUNDED | FLAG_PARTIAL"),
     ("frame", "u32", "samples summed before this one (0: the first, which writes depth and ids)"),
 ])
 PARAMS_BYTES = PARAMS.nbytes
@@ -55,6 +57,9 @@ BINDINGS = Bindings("render_bindings", [
     # the tiles that need the scene: plain lists them, render reads them (one buffer: _tile_buffer)
     ("tiles", 8, "storage, read_write", "array<atomic<u32>>", "plain's"),
     ("listed", 9, "storage, read", "array<u32>", "render's"),
+    # a partial frame's: the depth as the frames before left it (a copy of out_depth), which says which
+    # pixels the edit may have changed
+    ("depth_prev", 10, "", "texture_2d<f32>", "the first sample's, before this frame"),
 ])
 MAX_GROUPS = 65535  # workgroups along a dimension (render.wgsl's)
 _B = BINDINGS.numbers
@@ -150,6 +155,9 @@ class View:
             size, centre, low = max(float(np.linalg.norm(hi - lo)), 1e-12), (lo + hi) / 2, float(lo[1])
         floor = low if r.floor_height is None else r.floor_height
         eye_to = float(np.linalg.norm(cam.eye() - centre))
+        # (the typical size to 2^(1/8): an edit that moves the median a little leaves the occlusion, and so
+        # every pixel away from it, as it was: a partial frame)
+        unit = 2.0 ** (round(8 * math.log2(max(unit, 1e-30))) / 8)
         ao_radius = min(r.ao_radius if r.ao_radius is not None else AO_RADIUS * unit, reach)
         return cls(size, FAR * max(size, eye_to), floor, 10.0 ** math.floor(math.log10(size / 4)), reach,
                    ao_radius, scene.light.placed(bounds))
@@ -199,7 +207,20 @@ class Renderer:
         self.targets: dict[str, wgpu.GPUTexture] = {}
         self.sums: tuple[wgpu.GPUTexture, wgpu.GPUTexture] | None = None
         self.tiles: wgpu.GPUBuffer | None = None
+        self.depth_prev: wgpu.GPUTexture | None = None
         self.frame = 0  # the sample the next encode() adds: 0 starts the sum again
+        # partial frames: after an edit that SceneBuffers patched, with the view as it was, a first sample
+        # redraws only the pixels whose rays (the eye's to what they hit, and that point's to the light)
+        # pass near the world box where the field changed (SceneBuffers.last_region); the others keep what
+        # the frames before drew, which is what a full frame would draw again (docs/architecture.md)
+        self.partial_frames = True
+        self.partial = False  # whether the next frame is partial (update decides)
+        self._dirty: list | None = None  # the world boxes changed since the last frame drawn (None: all)
+        self._edited = False  # whether an update since the last frame drawn patched the scene
+        self._drawn: tuple | None = None  # (size, the view's params) of the last frame drawn
+        self._drawn_frame = 0
+        self._written = 1  # which of the two sums holds the mean of the frames drawn ...
+        self._parity = 0  # ... and which the next frame writes
         self.view: View | None = None  # of the last update
         self._binds: dict[tuple, tuple] = {}  # per (pipeline, frame parity): (key, bind group, pipeline)
         self._params_now = None  # the last uploaded RenderParams
@@ -209,15 +230,18 @@ class Renderer:
         size = check_size(size)
         if size == self.size:
             return
-        usage = wgpu.TextureUsage.STORAGE_BINDING | wgpu.TextureUsage.COPY_SRC | wgpu.TextureUsage.TEXTURE_BINDING
+        usage = (wgpu.TextureUsage.STORAGE_BINDING | wgpu.TextureUsage.COPY_SRC | wgpu.TextureUsage.TEXTURE_BINDING
+                 | wgpu.TextureUsage.COPY_DST)  # (COPY_DST: a test marks the pixels a partial frame keeps)
         self.targets = create_targets(self.device, size, TARGET_FORMATS, usage)
         self.sums = _sum_textures(self.device, size)
         self.tiles = _tile_buffer(self.device, size)
+        self.depth_prev = _depth_prev(self.device, size)
         self.size = size
         self.frame = 0
         self._binds = {}
+        self._drawn = None
 
-    def _entries(self, pipeline, params, targets, sums, tiles, parity: int) -> list[dict]:
+    def _entries(self, pipeline, params, targets, sums, tiles, parity: int, depth_prev=None) -> list[dict]:
         """Frame parity p writes sums[p] and reads sums[1 - p]; the resolve reads sums[p]."""
         def entry(name, resource):
             return {"binding": _B[name], "resource": resource}
@@ -236,7 +260,7 @@ class Renderer:
         return [*scene, uniform, color, entry("sum_prev", sums[1 - parity].create_view()),
                 entry("sum_next", sums[parity].create_view()),
                 entry("out_depth", targets["depth"].create_view()), entry("out_id", targets["ids"].create_view()),
-                *tile]
+                entry("depth_prev", (depth_prev or self.depth_prev).create_view()), *tile]
 
     def _is_fused(self, pipeline) -> bool:
         return pipeline is not None and (pipeline is self._twin or (
@@ -244,24 +268,46 @@ class Renderer:
 
     def _bind_group(self, pipeline):
         key = (self.scene.generation, self.size)
-        slot = (id(pipeline), self.frame % 2)
+        slot = (id(pipeline), self._parity)
         cached = self._binds.get(slot)
         if cached is None or cached[0] != key or cached[2] is not pipeline:
             group = self.device.create_bind_group(layout=pipeline.get_bind_group_layout(0), entries=self._entries(
-                pipeline, self.params, self.targets, self.sums, self.tiles, self.frame % 2))
+                pipeline, self.params, self.targets, self.sums, self.tiles, self._parity))
             self._binds = {k: v for k, v in self._binds.items() if v[0] == key}
             cached = self._binds[slot] = (key, group, pipeline)
         return cached[1]
 
     # -- per frame ------------------------------------------------------------------------------------
-    def update(self, scene: Scene, selected=frozenset(), camera: Camera | None = None, frame: int = 0) -> None:
+    def update(self, scene: Scene, selected=frozenset(), camera: Camera | None = None, frame: int = 0,
+               partial: bool = True) -> None:
         """Upload the scene (instructions and settings) for sample ``frame`` (0 starts the sum again);
-        ``camera`` overrides the scene's own."""
-        program = self.scene.update(scene, selected)
+        ``camera`` overrides the scene's own. A first sample after a patched edit, the view unchanged, is
+        a partial frame (``partial_frames``; ``partial`` False: not this one)."""
         if not 0 <= frame < MAX_SAMPLES:
             raise ValueError(f"frame must be in [0, {MAX_SAMPLES}), got {frame}")
+        program = self.scene.update(scene, selected)
+        region = self.scene.last_region
+        if self._dirty is not None:
+            self._dirty = None if region is None else self._dirty + region
+        # (a first sample asked for again of a scene that did not change is drawn whole: what the caller
+        # asked, and what a frame's timing measures)
+        self._edited = self._edited or self.scene.last_update == "patched"
         self.frame = frame
-        self._params_now = self._params(scene, camera or scene.camera, program, bool(selected))
+        params = self._params(scene, camera or scene.camera, program, bool(selected))
+        view = _view_of(params)
+        self.partial = (partial and self.partial_frames and frame == 0 and not self.counting
+                        and self._edited and self._dirty is not None and self._drawn == (self.size, view)
+                        and not program.unbounded)
+        if self.partial:
+            boxes = self._dirty or [(np.full(3, 1e20), np.full(3, -1e20))]  # (none: no pixel redrawn)
+            params["dirty_lo"][:3] = np.min([b[0] for b in boxes], axis=0)
+            params["dirty_hi"][:3] = np.max([b[1] for b in boxes], axis=0)
+            # (the normal's taps, the shadow ray's start off the surface, the occlusion's taps)
+            params["dirty_lo"][3] = self.view.ao_radius + 2e-3 * self.view.reach + 1e-5 * self.view.size
+            params["flags"] |= FLAG_PARTIAL
+        # a partial frame writes its pixels over the mean the frames before left; a full one the other sum
+        self._parity = self._written if self.partial else 1 - self._written
+        self._params_now = params
         self.device.queue.write_buffer(self.params, 0, self._params_now)
         if self.specialiser is not None:
             self.specialiser.offer(program)
@@ -303,6 +349,9 @@ class Renderer:
         kw = {"timestamp_writes": timestamp_writes} if timestamp_writes else {}
         groups = (-(-w // WORKGROUP), -(-h // WORKGROUP), 1)
         fused = self._is_fused(pipeline)
+        if self.partial:
+            encoder.copy_texture_to_texture({"texture": self.targets["depth"]}, {"texture": self.depth_prev},
+                                            (w, h, 1))
         if not fused:
             n = _tile_total(self.size)
             encoder.clear_buffer(self.tiles, 0, 4 * (n + 3))  # no tile listed: the flags, count, dispatch x, y
@@ -324,6 +373,9 @@ class Renderer:
             cp.set_bind_group(0, self._bind_group(self.resolver))
             cp.dispatch_workgroups(*groups)
         cp.end()
+        self._written, self._dirty, self._edited, self._drawn_frame = self._parity, [], False, self.frame
+        if self._params_now is not None:
+            self._drawn = (self.size, _view_of(self._params_now))
 
     def plain_pipeline(self):
         """The pipeline of the next frame's pixels without the scene: with the floor's code where it shows."""
@@ -350,6 +402,8 @@ class Renderer:
             return self._twin_of(base, timeout) or base
         key = (id(base), round(math.log2(self.size[0] * self.size[1])))
         state = self._fuses_now.get(key)
+        if self.partial and state in (None, "race"):  # (a partial frame is no measure of a whole one)
+            return base
         if state is None:
             if len(self._fuses_now) > 64:
                 self._fuses_now = {}
@@ -409,6 +463,7 @@ class Renderer:
         size = (max(1, round(w * s)), max(1, round(h * s)))
         params = self._params_now.copy()
         params["size"] = size
+        params["flags"] &= ~np.uint32(FLAG_PARTIAL)
         draws = [self._offscreen(p, size, params) for p in (base or self.pipeline, special)]
         for draw in draws:  # both warmed up
             draw()
@@ -472,7 +527,7 @@ class Renderer:
         if self._is_fused(pipeline):  # every pixel
             groups = (-(-size[0] // WORKGROUP), -(-size[1] // WORKGROUP), 1)
         group = self.device.create_bind_group(layout=pipeline.get_bind_group_layout(0), entries=self._entries(
-            pipeline, buffer, targets, _sum_textures(self.device, size), tiles, 0))
+            pipeline, buffer, targets, _sum_textures(self.device, size), tiles, 0, _depth_prev(self.device, (1, 1))))
 
         def draw(repeat: int = 1) -> None:
             enc = self.device.create_command_encoder()
@@ -493,8 +548,11 @@ class Renderer:
         if isinstance(samples, bool) or not isinstance(samples, int) or not 1 <= samples <= MAX_SAMPLES:
             raise ValueError(f"samples must be a whole number in [1, {MAX_SAMPLES}], got {samples!r:.40}")
         self.resize(size)
+        # (partial over a one-sample image only: a partial frame keeps the pixels it does not redraw, and
+        # those of a mean of several samples are not what this call's samples give)
+        partial = samples == 1 and self._drawn_frame == 0
         for frame in range(samples):
-            self.update(scene, selected, camera, frame)
+            self.update(scene, selected, camera, frame, partial)
             enc = self.device.create_command_encoder()
             self.encode(enc)
             self.device.queue.submit([enc.finish()])
@@ -513,6 +571,20 @@ class Renderer:
         """One texel of a target (``ids`` or ``depth``) of the last frame: the picking read."""
         texel = read_texture(self.device, self.targets[name], (x, y), (1, 1))
         return texel.view(np.int32 if name == "ids" else np.float32)[0, 0, 0]
+
+
+def _view_of(params: np.ndarray) -> bytes:
+    """RenderParams without what differs between the frames of one view: the sample, and a partial
+    frame's box (the bytes that must match for a partial frame to keep the pixels drawn before)."""
+    flags = np.uint32(params["flags"] & ~np.uint32(FLAG_PARTIAL))
+    return b"".join(flags.tobytes() if name == "flags" else params[name].tobytes()
+                    for name in params.dtype.names if name not in ("frame", "jitter", "dirty_lo", "dirty_hi"))
+
+
+def _depth_prev(device: wgpu.GPUDevice, size) -> wgpu.GPUTexture:
+    """The copy of the depth target that a partial frame reads."""
+    return device.create_texture(size=(size[0], size[1], 1), format=wgpu.TextureFormat.r32float, label="depth_prev",
+                                 usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST)
 
 
 def _sum_textures(device: wgpu.GPUDevice, size) -> tuple[wgpu.GPUTexture, wgpu.GPUTexture]:

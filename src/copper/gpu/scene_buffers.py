@@ -61,6 +61,9 @@ class SceneBuffers:
         self._tail: wgpu.GPUBuffer | None = None  # where a shift's runs wait (a copy cannot overlap itself)
         self._shifter = None  # (the pipeline that raises the header's first runs, and its parameters)
         self.uploaded = 0  # bytes of the grid that the last patch wrote (a shift's move stays on the GPU)
+        # where the last update changed the scene's field (incremental.Patch.region): world boxes, [] for
+        # nowhere, None for anywhere (a full build)
+        self.last_region: list | None = None
 
     def _reserve(self, buffer, size: int, usage) -> wgpu.GPUBuffer:
         """``buffer``, or a new one of at least ``size`` bytes (grown by powers of two) if it is smaller."""
@@ -85,7 +88,7 @@ class SceneBuffers:
         key = (scene.revision, selected, self.exact_within) if isinstance(scene, Scene) else None
         if self.program is not None and key is not None and self._scene is scene:
             if key == self._key:
-                self.last_update = "cached"
+                self.last_update, self.last_region = "cached", []
                 return self.program
             if self._patch(scene, selected):
                 self._key, self.last_update = key, "patched"
@@ -97,6 +100,7 @@ class SceneBuffers:
         if self.flat and isinstance(scene, Scene):
             incremental.prepare(program, cells)  # (for the patches to come)
         self._key, self._scene, self.last_update, self.last_grid = key, scene, "built", "built"
+        self.last_region = None
         self._upload(program, cells, grids, profiles)
         return program
 
@@ -128,6 +132,7 @@ class SceneBuffers:
         grids = mesh_atlas.assign(program)  # (the slots of rewritten mesh instructions)
         profiles = profile_buffer.assign(program)  # (and of rewritten profile solids)
         self.last_grid = "patched" if what.words is not None else "built"
+        self.last_region = what.region if what.words is not None else None
         shift = what.shift
         if (what.words is None or cells.words.nbytes > self.grid.size
                 or program.count * INST_FLOATS * 4 > self.insts.size

@@ -16,6 +16,7 @@ const FLAG_SHADOWS: u32 = 2u;
 const FLAG_AO: u32 = 4u;
 const FLAG_OUTLINE: u32 = 8u;
 const FLAG_UNBOUNDED: u32 = 16u;   // the surface reaches past the scene's box (a plane in a union)
+const FLAG_PARTIAL: u32 = 32u;     // a first sample that redraws only the pixels an edit may have changed
 const FLOOR_ID: i32 = 0;
 const PI: f32 = 3.14159265;
 const OUTLINE: vec3f = vec3f(1.0, 0.42, 0.05);   // the selection's outline, linear
@@ -402,13 +403,49 @@ fn plain_pixel(gid: vec2u) -> bool {
     return true;
 }
 
+// Whether a segment from ro along unit rd, t in [0, t_end], meets the box lo..hi
+fn meets_box(ro: vec3f, rd: vec3f, t_end: f32, lo: vec3f, hi: vec3f) -> bool {
+    let inv = 1.0 / select(rd, vec3f(1e-30), abs(rd) < vec3f(1e-30));   // (no 0 * inf)
+    let a = (lo - ro) * inv;
+    let b = (hi - ro) * inv;
+    let near = max(max(min(a.x, b.x), min(a.y, b.y)), max(min(a.z, b.z), 0.0));
+    return near <= min(min(max(a.x, b.x), max(a.y, b.y)), min(max(a.z, b.z), t_end));
+}
+
+// Whether this frame draws pixel gid: every pixel, but in a partial frame (a first sample after an edit
+// whose field changed only inside the box params.dirty_lo..hi, the view as it was) only those whose first
+// sample may differ from the one drawn before: the eye's ray meets the box before what it hit, or that
+// point's segment to the light does. A ray that meets neither reads the same cells at every step of its
+// march, normal, shadow and occlusion, so it would be drawn again exactly as it is.
+fn redrawn(gid: vec2u) -> bool {
+    if (!flag(FLAG_PARTIAL)) {
+        return true;
+    }
+    let ray = pixel_ray(gid);
+    let depth = textureLoad(depth_prev, vec2i(gid), 0).x;
+    let t = min(depth, far());
+    let grow = params.dirty_lo.w + 3e-4 * t;   // (the taps off the surface grow with the distance)
+    let lo = params.dirty_lo.xyz - grow;
+    let hi = params.dirty_hi.xyz + grow;
+    if (meets_box(ray.ro, ray.rd, t + grow, lo, hi)) {
+        return true;
+    }
+    if (depth >= far() || !flag(FLAG_SHADOWS)) {
+        return false;
+    }
+    let p = ray.ro + ray.rd * depth;
+    let to_l = params.light_pos.xyz - p;
+    let dist = length(to_l);
+    return meets_box(p, to_l / max(dist, 1e-30), dist, lo, hi);
+}
+
 // Every pixel, without the scene's code: the pixels that need none are stored here; a tile with any other
 // is listed (by the first of its pixels to set its flag) for `render`, which draws the whole tile. So the
 // interpreter, and the registers it holds, runs only where the scene is. (No workgroup barrier: on
 // lavapipe two of them cost a quarter of this pass.)
 @compute @workgroup_size(8, 8)
 fn plain(@builtin(global_invocation_id) gid: vec3u, @builtin(workgroup_id) wg: vec3u) {
-    if (gid.x < params.size.x && gid.y < params.size.y && !plain_pixel(gid.xy)) {
+    if (gid.x < params.size.x && gid.y < params.size.y && redrawn(gid.xy) && !plain_pixel(gid.xy)) {
         if (atomicOr(&tiles[wg.y * tile_columns() + wg.x], 1u) == 0u) {
             let n = tile_count();
             let slot = atomicAdd(&tiles[n], 1u);
@@ -427,7 +464,7 @@ fn plain(@builtin(global_invocation_id) gid: vec3u, @builtin(workgroup_id) wg: v
 // pixels `plain` would store are stored alike, the others as `render` draws them.
 @compute @workgroup_size(8, 8)
 fn fused(@builtin(global_invocation_id) gid: vec3u) {
-    if (gid.x < params.size.x && gid.y < params.size.y && !plain_pixel(gid.xy)) {
+    if (gid.x < params.size.x && gid.y < params.size.y && redrawn(gid.xy) && !plain_pixel(gid.xy)) {
         render_pixel(gid.xy);
     }
 }
@@ -452,7 +489,7 @@ fn render(@builtin(workgroup_id) wg: vec3u, @builtin(local_invocation_id) lid: v
         tile = listed[n + 4u + i];
     }
     let gid = vec2u(tile & 0xffffu, tile >> 16u) * TILE + lid.xy;
-    if (gid.x < params.size.x && gid.y < params.size.y) {
+    if (gid.x < params.size.x && gid.y < params.size.y && redrawn(gid)) {
         render_pixel(gid);
     }
 }
