@@ -256,21 +256,19 @@ def test_a_box_of_cells_with_new_run_counts_is_spliced_into_the_words_in_place(c
         new = dict(zip(np.ravel_multi_index(box.T, tuple(dims)).tolist(), np.split(table, np.cumsum(counts)[:-1])))
         lists = [new.get(c, old[c]) for c in range(n_cells)]
         before = cells.words.copy()
-        got, shift, flipped = incremental._splice(cells, w0, wdims, counts, table)
-        # the box of cells filled or emptied (around which the clear distances, and the pixels, change)
-        was_listed = head[:, 1] > 0
-        now_listed = np.array([len(x) for x in lists]) > 0
-        at = np.stack(np.unravel_index(np.flatnonzero(was_listed != now_listed), tuple(dims)), axis=1)
-        if len(at):
-            assert flipped is not None and (flipped[0] == at.min(axis=0)).all() and (flipped[1] == at.max(axis=0)).all()
-        else:
-            assert flipped is None
+        got, shift, cleared = incremental._splice(cells, w0, wdims, counts, table)
         buffers.add(cells.words.base.ctypes.data if cells.words.base is not None else None)
         n = np.array([len(x) for x in lists])
         want_head = np.stack([np.cumsum(n) - n, n, world_grid.clearance(plan, n > 0).view(np.uint32),
                               np.zeros_like(n)], axis=1).astype(np.uint32)
         want = np.concatenate([want_head.ravel(), np.concatenate(lists).ravel().astype(np.uint32)])
         assert cells.words.tobytes() == want.tobytes(), trial
+        # the box of cells whose clear distance changed (where the pixels may change: Patch.region)
+        at = np.stack(np.unravel_index(np.flatnonzero(head[:, 2] != want_head[:, 2]), tuple(dims)), axis=1)
+        if len(at):
+            assert cleared is not None and (cleared[0] == at.min(axis=0)).all() and (cleared[1] == at.max(axis=0)).all()
+        else:
+            assert cleared is None
         assert got and all(0 <= a <= b <= len(want) for a, b in got)
         # what the GPU does with it (SceneBuffers): the old words, their tail shifted, the ranges written
         gpu = np.zeros(max(len(before), len(want)), np.uint32)

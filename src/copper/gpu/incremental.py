@@ -199,25 +199,30 @@ def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, se
     done = _patch_grid(program, cells, touched, old_op)
     if done is None:
         return program, world_grid.build(program, exact_within), Patch(ranges, None)
+    # an intersection is listed with its parent: it changes the field within its parent's box (whose old
+    # box, if it changed, is among the touched); at the top, everywhere
     inter = world_grid.INTERSECT
-    region = None if ((old_op == inter) | (items.op[touched] == inter)).any() else _region(
-        cells.plan, *(np.concatenate(pair) for pair in zip(old_boxes, (
-            items.lo[touched], items.hi[touched], items.k[touched]))), done[2])
+    parent = items.parent[touched[(old_op == inter) | (items.op[touched] == inter)]]
+    region = None
+    if (parent >= 0).all():
+        boxes = [np.concatenate(pair) for pair in zip(old_boxes, (items.lo[touched], items.hi[touched], items.k[touched]),
+                                                      (items.lo[parent], items.hi[parent], items.k[parent]))]
+        region = _region(cells.plan, *boxes, done[2])
     return program, cells, Patch(ranges, done[0], shift=done[1], region=region)
 
 
 FAR_OUT = 1e20  # world units: a region's side on the grid's edge, whose cells hold every point beyond it
 
 
-def _region(plan: world_grid.Plan, lo: np.ndarray, hi: np.ndarray, k: np.ndarray, flipped: tuple | None) -> list:
+def _region(plan: world_grid.Plan, lo: np.ndarray, hi: np.ndarray, k: np.ndarray, cleared: tuple | None) -> list:
     """Patch.region of items whose boxes were or are ``lo .. hi`` (smooth radius ``k``): the cells they
-    reach (grid.reach) and those within CLEAR_CELLS of the cells ``flipped`` (first, last) filled or
-    emptied, whose clear distances changed, as one world box; a side on the grid's edge reaches out for
-    ever (a point outside the grid reads the cell nearest it)."""
+    reach (grid.reach) and the box of cells ``cleared`` (first, last) whose clear distances changed, as
+    one world box; a side on the grid's edge reaches out for ever (a point outside the grid reads the cell
+    nearest it)."""
     shown = (lo <= hi).all(axis=1)  # (an empty item's box is turned inside out: it draws nothing)
     boxes = [world_grid.reach_cells(plan, lo[shown], hi[shown], k[shown])] if shown.any() else []
-    if flipped is not None:
-        boxes.append((flipped[0][None] - world_grid.CLEAR_CELLS, flipped[1][None] + world_grid.CLEAR_CELLS))
+    if cleared is not None:
+        boxes.append((cleared[0][None], cleared[1][None]))
     if not boxes:
         return []
     c0 = np.maximum(np.concatenate([b[0] for b in boxes]).min(axis=0), 0)
@@ -443,10 +448,10 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
         corners = np.concatenate(near)
         w0, w1 = corners.min(axis=0), corners.max(axis=0)
         counts, runs = world_grid.window_runs(program, plan, w0, w1 - w0 + 1)
-        more, shift, flipped = _splice(cells, w0, w1 - w0 + 1, counts, runs)
+        more, shift, cleared = _splice(cells, w0, w1 - w0 + 1, counts, runs)
         if words and shift is not None:  # (the runs moved above changed in the tail: it is uploaded)
             more, shift = more + shift.ranges(), None
-        return cells, Patch(splice.rows, words + more, splice.spliced, shift, _region(plan, *boxes, flipped)), rest
+        return cells, Patch(splice.rows, words + more, splice.spliced, shift, _region(plan, *boxes, cleared)), rest
     return cells, Patch(splice.rows, words, splice.spliced, region=_region(plan, *boxes, None)), rest
 
 
@@ -771,8 +776,8 @@ def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.nda
             ) -> tuple[list, Shift | None, tuple | None]:
     """Put the runs of the box of cells ``w0 .. w0 + wdims - 1`` in ``cells.words``: the ranges changed
     up to the end of the box's last row, how the rest moved (a Shift; None: it did not, or it is among
-    the ranges) and the box of cells (first, last) that were filled or emptied (None: none was), near
-    which the clear distances changed."""
+    the ranges) and the box of cells (first, last) whose clear distances changed (None: none did), which
+    a cell filled or emptied changes within CLEAR_CELLS of it."""
     plan = cells.plan
     dims = plan.dims
     n_cells = int(np.prod(dims))
@@ -834,24 +839,25 @@ def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.nda
                   (int(row_first[-1]) + nz, tail_cell), d)
     changed = [(table_at + 2 * int(begin[0]), moved.dst)]
     last_word = 4 * moved.cells[0]
-    flipped = None
+    cleared = None
     if not np.array_equal(old_counts > 0, counts > 0):  # cells emptied or filled: the clear distances
-        at_box = np.stack(np.unravel_index(np.flatnonzero((old_counts > 0) != (counts > 0)),
-                                           (int(wdims[0]), int(wdims[1]), nz)), axis=1) + w0
-        flipped = (at_box.min(axis=0), at_box.max(axis=0))
         listed = head[:, 1] > 0
         n_listed, n_box = int(listed.sum()), int((counts > 0).sum())
+        grid_head = head.reshape(*(int(v) for v in dims), 4)
         if n_listed == 0 or (n_listed == n_box and not (old_counts > 0).any()):  # (none listed: FAR)
-            head[:, 2] = world_grid.clearance(plan, listed).view(np.uint32)
+            c0, c1, clear = np.zeros(3, np.int64), dims - 1, world_grid.clearance(plan, listed).reshape(tuple(dims))
             first_word, last_word = 0, table_at
         else:  # near them (grid.clearance_near), in the header's range
             c0, c1, clear = world_grid.clearance_near(plan, listed, w0, w0 + wdims - 1)
-            grid_head = head.reshape(*(int(v) for v in dims), 4)
-            grid_head[c0[0]:c1[0] + 1, c0[1]:c1[1] + 1, c0[2]:c1[2] + 1, 2] = clear.view(np.uint32)
             first_word = min(first_word, 4 * int(np.ravel_multi_index(tuple(c0), tuple(dims))))
             last_word = max(last_word, 4 * (int(np.ravel_multi_index(tuple(c1), tuple(dims))) + 1))
+        view = grid_head[c0[0]:c1[0] + 1, c0[1]:c1[1] + 1, c0[2]:c1[2] + 1, 2]
+        moved_clear = np.argwhere(view != clear.view(np.uint32))
+        if len(moved_clear):  # (the cells whose clear distance changed)
+            cleared = (moved_clear.min(axis=0) + c0, moved_clear.max(axis=0) + c0)
+        view[...] = clear.view(np.uint32)
     changed.append((first_word, last_word))
-    return changed, moved if d else None, flipped  # (no shift: nothing past the box moved)
+    return changed, moved if d else None, cleared  # (no shift: nothing past the box moved)
 
 
 ROOM = 1.25  # arrays that a splice moved keep this much room to grow in place
