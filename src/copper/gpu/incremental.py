@@ -205,8 +205,8 @@ def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, se
     parent = items.parent[touched[(old_op == inter) | (items.op[touched] == inter)]]
     region = None
     if (parent >= 0).all():
-        boxes = [np.concatenate(pair) for pair in zip(old_boxes, (items.lo[touched], items.hi[touched], items.k[touched]),
-                                                      (items.lo[parent], items.hi[parent], items.k[parent]))]
+        now = (items.lo[touched], items.hi[touched], items.k[touched])
+        boxes = [np.concatenate(v) for v in zip(old_boxes, now, (items.lo[parent], items.hi[parent], items.k[parent]))]
         region = _region(cells.plan, *boxes, done[2])
     return program, cells, Patch(ranges, done[0], shift=done[1], region=region)
 
