@@ -300,8 +300,13 @@ class Renderer:
                         and not program.unbounded)
         if self.partial:
             boxes = self._dirty or [(np.full(3, 1e20), np.full(3, -1e20))]  # (none: no pixel redrawn)
-            params["dirty_lo"][:3] = np.min([b[0] for b in boxes], axis=0)
-            params["dirty_hi"][:3] = np.max([b[1] for b in boxes], axis=0)
+            lo, hi = np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
+            if program.bounds is not None:  # (the field is read only this near the scene's box: the march in
+                # the box, the shadow within reach of it, the floor's occlusion taps within 3 radii)
+                pad = self.view.reach + 3 * self.view.ao_radius + 2e-3 * self.view.size
+                lo = np.maximum(lo, np.subtract(program.bounds[0], pad))
+                hi = np.minimum(hi, np.add(program.bounds[1], pad))
+            params["dirty_lo"][:3], params["dirty_hi"][:3] = lo, hi
             # (the normal's taps, the shadow ray's start off the surface, the occlusion's taps)
             params["dirty_lo"][3] = self.view.ao_radius + 2e-3 * self.view.reach + 1e-5 * self.view.size
             params["flags"] |= FLAG_PARTIAL
