@@ -264,7 +264,7 @@ def cmd_bench(args) -> int:
         print(report.table_row(row), flush=True)
     if not args.no_edits and "copper" in config.modes:
         print("move/add/del ms: copper mode, from the edit of the scene through update and render to the "
-              "finished frame")
+              "finished frame; partial: the share of those frames drawn partially (only what the edit changed)")
         print("still/orbit ms: copper mode, update and render to the finished frame with the camera still, and "
               "turning every frame (interleaved)")
     print("evals/px: copper and brute modes, primitives evaluated per pixel in one frame (march, normal, "

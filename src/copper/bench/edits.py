@@ -29,10 +29,13 @@ def drag_target(scene: Scene):
 def edit_latency(renderer: Renderer, scene: Scene, reps: int = 5) -> dict[str, float]:
     """Median milliseconds to move one object, add one and delete one, each through
     ``renderer.update`` and a rendered frame, and of the same frame after a full rebuild of the encoding
-    (``rebuild``: what every edit cost before edits were patched). The scene is left as it was found."""
+    (``rebuild``: what every edit cost before edits were patched); ``partial``: the share of the edits' frames
+    that were partial (Renderer.partial: only what the edit changed redrawn). The scene is left as it was
+    found."""
     target = drag_target(scene)
     start = target.position
     times: dict[str, list[float]] = {"move": [], "add": [], "delete": [], "rebuild": []}
+    partial = []
     for i in range(reps):
         t0 = time.perf_counter()
         renderer.scene.invalidate()
@@ -43,18 +46,21 @@ def edit_latency(renderer: Renderer, scene: Scene, reps: int = 5) -> dict[str, f
         target.position = (start[0] + (0.1 if i % 2 == 0 else 0.0), start[1], start[2])
         _frame(renderer, scene)
         times["move"].append(time.perf_counter() - t0)
+        partial.append(renderer.partial)
 
         t0 = time.perf_counter()
         added = scene.add(Sphere(0.5, position=tuple(scene.camera.target)))
         _frame(renderer, scene)
         times["add"].append(time.perf_counter() - t0)
+        partial.append(renderer.partial)
 
         t0 = time.perf_counter()
         scene.remove(added)
         _frame(renderer, scene)
         times["delete"].append(time.perf_counter() - t0)
+        partial.append(renderer.partial)
     target.position = start
-    return {k: float(np.median(v)) * 1e3 for k, v in times.items()}
+    return {**{k: float(np.median(v)) * 1e3 for k, v in times.items()}, "partial": float(np.mean(partial))}
 
 
 def drag_latency(renderer: Renderer, scene: Scene, frames: int = 30, step: float = 0.05) -> dict[str, float]:

@@ -85,7 +85,7 @@ def run(config: Config, device=None, progress: Callable[[str], None] | None = No
                                "size": f"{size[0]}x{size[1]}", "frames": config.frames, "timing": method,
                                "median_ms": None, "p95_ms": None, "wall_median_ms": None, "fps": None, "build_s": None,
                                "edit_move_ms": None, "edit_add_ms": None, "edit_delete_ms": None,
-                               "rebuild_ms": None, "drag_ms": None, "drag_max_ms": None,
+                               "rebuild_ms": None, "edit_partial": None, "drag_ms": None, "drag_max_ms": None,
                                "still_ms": None, "orbit_ms": None,
                                "evals_per_px": None, "pipeline": None, "skipped": None}
                         if name in SEED_MODES and n > config.seed_max_n:
@@ -109,6 +109,7 @@ def run(config: Config, device=None, progress: Callable[[str], None] | None = No
                             e = edit_latency(mode.renderer, scene, reps=min(config.edit_reps, config.frames))
                             row["edit_move_ms"], row["edit_add_ms"] = e["move"], e["add"]
                             row["edit_delete_ms"], row["rebuild_ms"] = e["delete"], e["rebuild"]
+                            row["edit_partial"] = e["partial"]
                             d = drag_latency(mode.renderer, scene, frames=max(5, min(config.frames, 30)))
                             row["drag_ms"], row["drag_max_ms"] = d["drag"], d["drag_max"]
                             o = orbit_latency(mode.renderer, scene, frames=max(2, min(config.frames, 20)))
