@@ -402,6 +402,26 @@ def test_slow_frames_drop_resolution_while_dragging_and_come_back_sharp(user):
     assert app.viewport.renderer.size == full
 
 
+def test_an_edit_with_the_view_still_stays_sharp_while_its_partial_frames_are_in_budget(user):
+    """A gizmo or slider drag moves the scene, not the view: its frames are partial (Renderer.partial), so
+    the drag keeps full resolution where they are in budget, however slow a whole frame is."""
+    app = user.app
+    vp = app.viewport
+    full = vp.renderer.size
+    vp.FRAME_BUDGET_MS = 1e5  # (a software driver's partial frames, here of a scene of a few cells, are in it)
+    vp.full_render_ms = 16 * vp.FRAME_BUDGET_MS
+    node = next(c for c in app.doc.scene.root.children if c.name == "Smooth union")  # (inside the scene's box)
+    user.frame()
+    for i in range(3):
+        node.position = (node.position[0] + 0.05, *node.position[1:])
+        app.hurry = True  # (as a drag: interacting)
+        user.frame()
+        assert vp.renderer.partial and vp.renderer.size == full, i
+    assert 0 < vp.partial_ms  # measured
+    vp.partial_ms = 2 * vp.FRAME_BUDGET_MS  # partial frames over budget too: the drag goes coarse
+    assert vp.render_scale(True, True) == 4 and vp.render_scale(True, False) == 4 and vp.render_scale(False) == 1
+
+
 def test_outliner_draws_only_the_rows_in_view_of_a_large_scene(user, monkeypatch):
     from copper.app.panels import outliner
     from copper.scene import Group, Scene, Sphere
