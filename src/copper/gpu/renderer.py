@@ -260,7 +260,8 @@ class Renderer:
         return [*scene, uniform, color, entry("sum_prev", sums[1 - parity].create_view()),
                 entry("sum_next", sums[parity].create_view()),
                 entry("out_depth", targets["depth"].create_view()), entry("out_id", targets["ids"].create_view()),
-                entry("depth_prev", (depth_prev or self.depth_prev).create_view()), *tile]
+                *tile, *([entry("depth_prev", (depth_prev or self.depth_prev).create_view())]
+                         if plain or self._is_fused(pipeline) else [])]  # (render draws its tiles whole)
 
     def _is_fused(self, pipeline) -> bool:
         return pipeline is not None and (pipeline is self._twin or (

@@ -489,7 +489,9 @@ fn render(@builtin(workgroup_id) wg: vec3u, @builtin(local_invocation_id) lid: v
         tile = listed[n + 4u + i];
     }
     let gid = vec2u(tile & 0xffffu, tile >> 16u) * TILE + lid.xy;
-    if (gid.x < params.size.x && gid.y < params.size.y && redrawn(gid)) {
+    // (a partial frame's listed tile is drawn whole: its pixels that plain did not redraw come out as they
+    // were, to the bit, and the test would weigh on this kernel's registers)
+    if (gid.x < params.size.x && gid.y < params.size.y) {
         render_pixel(gid);
     }
 }
