@@ -366,3 +366,53 @@ def test_a_partial_frame_redraws_every_pixel_an_edit_changed_and_few_others():
         assert np.array_equal(got.color[~kept], want.color[~kept])
         assert kept.mean() > 0.5, kept.mean()
         before = want
+
+
+def test_splices_found_by_the_tracker_and_their_undo_match_a_full_rebuild(monkeypatch):
+    """Adds and deletes at random places of a long root list, then their undo and redo by the journal: the
+    patch finds the place from where the scene's tracker noted the list changed (a window of the few
+    children concerned, not a comparison of the list whole), bit for bit a full build."""
+    from copper.scene import Scene
+    from copper.scene.nodes import replay
+    rng = np.random.default_rng(21)
+    device = default_device()
+    scene = scenes.build("mixed", 1200, True, (320, 180))
+    lo, hi = encode(scene, flat=True).bounds
+    buffers = SceneBuffers(device, grid=True)
+    buffers.update(scene)
+    windows = []
+    real = Scene.children_window
+    monkeypatch.setattr(Scene, "children_window", lambda s, *a: windows.append(real(s, *a)) or windows[-1])
+    how = []
+
+    def update():
+        buffers.update(scene)
+        how.append(buffers.last_update)
+        _check(buffers, scene, set(), device)
+
+    steps = []
+    for step in range(6):
+        scene._tracker.journal = []
+        kids = scene.root.children
+        plain = [i for i, c in enumerate(kids[:-1]) if isinstance(c, Primitive) and c.op != "intersect"
+                 and isinstance(kids[i + 1], Primitive) and kids[i + 1].op != "intersect"]
+        at = plain[int(rng.integers(len(plain)))]  # (an intersection taken out at the top: built whole)
+        if step % 3 == 0:
+            scene.add(Sphere(0.4, position=tuple(rng.uniform(lo + 1, hi - 1))), index=at)
+        elif step % 3 == 1:
+            scene.remove(kids[at])
+        else:
+            kids.insert(at, Sphere(0.3, position=tuple(rng.uniform(lo + 1, hi - 1))))
+            del kids[at + 1]
+        update()
+        steps.append(scene._tracker.journal)
+        scene._tracker.journal = None
+    redo = []
+    for journal in steps[:-4:-1]:  # the last three undone, one step at a time, then done again
+        redo.append(replay(journal))
+        update()
+    for journal in redo[::-1]:
+        replay(journal)
+        update()
+    assert how == ["patched"] * 12, how
+    assert None not in windows and max(w[2] - w[0] for w in windows[:6]) <= 2, windows

@@ -193,3 +193,93 @@ def test_add_walks_the_tree_where_it_has_modifiers(monkeypatch):
     monkeypatch.setattr(model, "check_tree", lambda root: walks.append(1) or real(root))
     s.add(Sphere(0.3))
     assert walks == [1]
+
+
+def _bracketed(before: list, after: list, window) -> bool:
+    """Whether ``window`` (Tracker.children_window) brackets where ``after`` differs from ``before``."""
+    a, old_end, new_end = window
+    return (len(after) - len(before) == new_end - old_end and a <= old_end and a <= new_end
+            and all(x is y for x, y in zip(before[:a], after[:a]))
+            and all(x is y for x, y in zip(before[old_end:], after[new_end:])))
+
+
+def test_children_window_brackets_the_changes_of_a_list_of_children():
+    """After random edits of a group's children (every method of the list, Scene.add and remove, undo by
+    the journal) since a revision, the window the tracker gives holds every change, and is narrow; an
+    edit that rewrites the list whole makes it unknown."""
+    from copper.scene.nodes import replay
+    rng = np.random.default_rng(5)
+    kids = [Sphere(0.1 * (i + 1)) for i in range(40)]
+    s = Scene(Group(children=kids))
+    root = s.root
+    edits = [lambda: root.children.append(Sphere(1.0)),
+             lambda: root.children.insert(int(rng.integers(-5, len(root.children) + 5)), Sphere(1.0)),
+             lambda: root.children.pop(int(rng.integers(len(root.children)))),
+             lambda: root.children.__delitem__(int(rng.integers(-len(root.children), len(root.children)))),
+             lambda: root.children.remove(root.children[int(rng.integers(len(root.children)))]),
+             lambda: root.children.__setitem__(int(rng.integers(len(root.children))), Sphere(2.0)),
+             lambda: root.children.extend([Sphere(3.0), Sphere(3.0)]),
+             lambda: s.add(Sphere(1.0), index=int(rng.integers(len(root.children)))),
+             lambda: s.remove(root.children[int(rng.integers(len(root.children)))])]
+    widths = []
+    for trial in range(30):
+        before, revision = list(root.children), s.revision
+        s._tracker.journal = []
+        for _ in range(int(rng.integers(1, 4))):
+            edits[int(rng.integers(len(edits)))]()
+            root.children[0].radius = 0.5  # (edits of other fields and nodes in between)
+        journal, s._tracker.journal = s._tracker.journal, None
+        window = s.children_window(revision)
+        assert _bracketed(before, list(root.children), window), (trial, window)
+        widths.append(window[2] - window[0])
+        if trial % 3 == 0:  # undone: the window since before the edits brackets nothing left changed
+            replay(journal)
+            assert [id(c) for c in root.children] == [id(c) for c in before]
+            assert _bracketed(before, list(root.children), s.children_window(revision))
+    assert np.median(widths) < 10, widths  # (the list holds 40 and more: the window is the edits' own)
+    assert s.children_window(s.revision) == (0, 0, 0)
+    revision = s.revision
+    root.children[2:4] = [Sphere(1.0)]  # (a slice: not noted as a splice)
+    assert s.children_window(revision) is None
+    revision = s.revision
+    root.children.reverse()
+    assert s.children_window(revision) is None
+    revision = s.revision
+    s.root = Group(children=[Sphere(1.0)])
+    assert s.children_window(revision) is None
+
+
+def test_remove_finds_the_node_by_kept_positions(monkeypatch):
+    """Scene.remove in a long list of children finds its node from the positions it keeps, brought up to
+    date by the tracker, after adds, deletes and edits of the list made behind the scene's back; it
+    searches the list (and keeps its positions anew) only where those do not tell."""
+    from copper.scene import model
+    rng = np.random.default_rng(8)
+    s = Scene(Group(children=[Sphere(1.0, position=(i, 0, 0)) for i in range(300)]))
+    want = list(s.root.children)
+    s.remove(want.pop(150))  # (the first delete keeps the positions)
+    kept = s._positions[id(s.root)]
+    searches = []
+    real = model.compress
+    monkeypatch.setattr(model, "compress", lambda *a: searches.append(1) or real(*a))
+    for step in range(60):
+        what = step % 4
+        if what == 0:
+            at = int(rng.integers(len(want) + 1))
+            want.insert(at, s.add(Sphere(0.5), index=at))
+        elif what == 1:  # behind the scene's back: the tracker still notes where
+            at = int(rng.integers(len(want) + 1))
+            node = Sphere(0.7)
+            s.root.children.insert(at, node)
+            want.insert(at, node)
+        else:
+            node = want.pop(int(rng.integers(len(want))))
+            s.remove(node)
+        assert [id(c) for c in s.root.children] == [id(c) for c in want], step
+    assert s._positions[id(s.root)] is kept  # (never made again)
+    assert len(searches) <= 2, len(searches)  # (only nodes put in behind its back)
+    s.root.children.reverse()  # the tracker cannot tell where: searched
+    want = list(s.root.children)
+    s.remove(want.pop(7))
+    assert [id(c) for c in s.root.children] == [id(c) for c in want]
+    assert s._positions[id(s.root)] is not kept

@@ -253,8 +253,6 @@ def window_runs(program: Program, plan: Plan, w0: np.ndarray, wdims: np.ndarray)
     items = program.items
     n = len(items)
     n_cells = int(np.prod(wdims))
-    parent = np.maximum(items.parent, 0)
-    top = items.parent < 0
     active, depth, leaf = plan.active, plan.depth, plan.leaf
     w1 = w0 + wdims - 1
 
@@ -267,10 +265,13 @@ def window_runs(program: Program, plan: Plan, w0: np.ndarray, wdims: np.ndarray)
 
     # leaves: the cells of the box their box grown by the margin and 1.25 k reaches (sorted by depth, so
     # that each depth's are one slice)
-    chosen = np.flatnonzero(plan.listed)
-    f, la = plan.first[chosen], plan.last[chosen]
-    inside = ((f <= w1) & (la >= w0)).all(axis=1)
-    chosen, f, la = chosen[inside], f[inside], la[inside]
+    # (an axis at a time, the later ones on what the earlier left: a window of a few cells tests every
+    # item on one axis alone)
+    reach_first, reach_last = plan.first, plan.last
+    chosen = np.flatnonzero(plan.listed & (reach_first[:, 0] <= w1[0]) & (reach_last[:, 0] >= w0[0]))
+    for axis in (1, 2):
+        chosen = chosen[(reach_first[chosen, axis] <= w1[axis]) & (reach_last[chosen, axis] >= w0[axis])]
+    f, la = reach_first[chosen], reach_last[chosen]
     order = np.argsort(depth[chosen], kind="stable")
     chosen, f, la = chosen[order], f[order], la[order]
     first = np.maximum(f, w0) - w0
@@ -284,22 +285,25 @@ def window_runs(program: Program, plan: Plan, w0: np.ndarray, wdims: np.ndarray)
     # candidates for its parent's). Their keys here are slot * n_cells + cell, slot the group's rank among
     # the opened ones, so that they are small; a sort removes the repeats.
     opened = np.flatnonzero(active & ~leaf)
-    slot_of = np.zeros(n, np.int64)
-    slot_of[opened] = np.arange(len(opened))
     slot_type = np.uint32 if len(opened) * n_cells < 2**32 else np.int64
-    parent_slot = (slot_of[parent] * n_cells).astype(slot_type)
+    slot_of = np.zeros(n if len(opened) else 1, np.int64)
+    slot_of[opened] = np.arange(len(opened))
+
+    def parent_slot(rows: np.ndarray) -> np.ndarray:  # (the slot of each row's parent, times n_cells)
+        parents = np.maximum(items.parent[rows], 0) if len(opened) else np.zeros(len(rows), np.int64)
+        return (slot_of[parents] * n_cells).astype(slot_type)
     leaf_at = np.concatenate([[0], np.cumsum(per_leaf)])[by_depth]  # leaf_keys[leaf_at[d]:leaf_at[d + 1]]
     shell_keys, shell_cells, shell_items = [], [], []
     found = np.zeros(0, slot_type)  # the candidates that the shells of the level below make
     for d in range(levels - 2, -1, -1):
         leaves_d = slice(by_depth[d + 1], by_depth[d + 2])
         candidates = (leaf_keys[leaf_at[d + 1]:leaf_at[d + 2]] // width).astype(slot_type)
-        candidates += np.repeat(parent_slot[chosen[leaves_d]], per_leaf[leaves_d])
+        candidates += np.repeat(parent_slot(chosen[leaves_d]), per_leaf[leaves_d])
         found = _unique_sorted(np.concatenate([candidates, found]))
         slot = found // n_cells
         shell_cell = found - slot * n_cells
         shell_item = opened[slot]
-        found = shell_cell + parent_slot[shell_item]
+        found = shell_cell + parent_slot(shell_item)
         shell_cells.append(shell_cell)
         shell_items.append(shell_item)
         row = shell_cell.astype(key_type) * width
@@ -308,7 +312,8 @@ def window_runs(program: Program, plan: Plan, w0: np.ndarray, wdims: np.ndarray)
     # intersections: every cell their parent is listed in (the top level: all of them)
     inter_keys = []
     inter = np.flatnonzero(active & (items.op == INTERSECT))
-    at_top, inner = inter[top[inter]], inter[~top[inter]]
+    top = items.parent[inter] < 0
+    at_top, inner = inter[top], inter[~top]
     if len(at_top):
         every = np.arange(n_cells)[None, :] * width
         inter_keys.append((every + start[at_top][:, None]).ravel().astype(key_type))
@@ -334,8 +339,12 @@ def window_runs(program: Program, plan: Plan, w0: np.ndarray, wdims: np.ndarray)
     if not len(runs):
         return counts, np.zeros((0, 2), np.uint32)
     runs.sort()
+    # how far a run that starts at an instruction goes: a leaf's (among those listed here: those chosen
+    # and the intersections) whole range from its first, one instruction elsewhere
+    whole = np.concatenate([chosen, inter])
+    whole = whole[leaf[whole]]
     lengths = np.ones(width, key_type)
-    lengths[start[leaf]] = (end - start)[leaf]
+    lengths[start[whole]] = end[whole] - start[whole]
     stop = runs + lengths.take(runs - (runs // width) * width)
     # runs that continue one another merge: a run continuing run j starts at key stop[j] (a run ends by the
     # end of the list, so that key is in run j's cell)

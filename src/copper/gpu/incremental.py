@@ -116,10 +116,11 @@ class Patch:
 
 def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, set[str]]], selected_before,
           selected: frozenset, use_grid: bool, exact_within: float = world_grid.EXACT_WITHIN,
-          ) -> tuple[Program, world_grid.Grid, Patch] | None:
+          window: tuple[int, int, int] | None = None) -> tuple[Program, world_grid.Grid, Patch] | None:
     """``program`` and ``cells`` (built exact within ``exact_within``) brought up to date with ``changes``
     (``Scene.changes_since``) and the selection ``selected`` (ids), patched in place; None where only a
-    full build will do."""
+    full build will do. ``window``: where the root's children changed (``Scene.children_window``), if
+    known."""
     tree = program.tree
     if tree is None or program.items is None or program.items.node is None:
         return None
@@ -127,7 +128,7 @@ def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, se
         program.__dict__.pop("_typical_size", None)  # (grid.typical_size: a splice changes it)
         if tree.modified.any():  # a splice would move the rows that modified nodes' POPs jump back to
             return None
-        done = _splice_root(program, cells, changes, selected, use_grid, exact_within)
+        done = _splice_root(program, cells, changes, selected, use_grid, exact_within, window)
         if done is None:
             return None
         cells, spliced, rest = done
@@ -262,7 +263,7 @@ def prepare(program: Program, cells: world_grid.Grid | None = None) -> None:
 MAX_SPLICE = 64  # the most primitives put in or taken out at one place of the root's list that are spliced
 
 
-def _spliced(array: np.ndarray, at: int, removed: int, rows: np.ndarray) -> np.ndarray:
+def spliced(array: np.ndarray, at: int, removed: int, rows: np.ndarray) -> np.ndarray:
     """``array`` with ``removed`` rows from ``at`` replaced by ``rows``: in the buffer it is a view of
     where that has room (the rows after the place move, the rows before stay), else in a new buffer with
     room to grow (``ROOM``), so that a splice near the end of a long array costs what it moves."""
@@ -278,27 +279,37 @@ def _spliced(array: np.ndarray, at: int, removed: int, rows: np.ndarray) -> np.n
 
 
 def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, use_grid: bool,
-                 exact_within: float):
+                 exact_within: float, window: tuple[int, int, int] | None = None):
     """Splice primitives put into or taken out of the root's children into ``program`` (in place) and
     ``cells``: (the grid, the Patch of the splice, the changes left to patch as usual), or None where
-    only a full build will do (see the module's docstring)."""
+    only a full build will do (see the module's docstring). ``window``: where the root's children changed
+    since the encoding (``Scene.children_window``; None: unknown, compared whole)."""
     tree = program.tree
     root = tree.nodes[0]
     if not isinstance(root, Group) or not tree.group[0]:
         return None
     n0 = int(tree.count[0])
-    old = tree.nodes[1:1 + n0]
     kids = root.children
     shown = any("visible" in names for _, names in changes)
     if getattr(tree, "_all_shown", False) and not shown:
-        new = kids  # (every child of the root drawn, and still: compared as objects, in C passes)
+        new = kids  # (every child of the root drawn, and still)
+        if window is None or window[2] - window[1] != len(kids) - n0:
+            window = (0, n0, len(kids))
     else:
         new = list(compress(kids, map(attrgetter("visible"), kids)))
         tree._all_shown = len(new) == len(kids)
-    m = min(len(old), len(new))
-    a = next(compress(naturals(), map(is_not, new, old)), m)  # the common head ...
-    b = next(compress(naturals(), map(is_not, islice(reversed(new), m - a), islice(reversed(old), m - a))), m - a)
-    removed, inserted = old[a:len(old) - b], new[a:len(new) - b]  # ... and tail
+        window = (0, n0, len(new))
+    # the children drawn before and now differ at most in old[w:old_end] against new[w:new_end] (where the
+    # scene's tracker noted that they changed, or all of them): compared there as objects, in C passes
+    w, old_end, new_end = window
+    old = tree.nodes[1 + w:1 + old_end]
+    fresh_kids = new[w:new_end]
+    m = min(len(old), len(fresh_kids))
+    a = next(compress(naturals(), map(is_not, fresh_kids, old)), m)  # the common head ...
+    b = next(compress(naturals(), map(is_not, islice(reversed(fresh_kids), m - a), islice(reversed(old), m - a))),
+             m - a)
+    removed, inserted = old[a:len(old) - b], fresh_kids[a:len(fresh_kids) - b]  # ... and tail
+    a += w
     if new is kids and not all(c.visible for c in inserted):  # (a hidden child put in: not drawn)
         tree._all_shown = False
         return _splice_root(program, cells, changes, selected, use_grid, exact_within)
@@ -343,7 +354,7 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     n = len(tree.nodes)
     for name, array in list(vars(tree).items()):  # the arrays by tree index (prims: by primitive)
         if isinstance(array, np.ndarray) and len(array) == n and name != "prims":
-            setattr(tree, name, _spliced(array, at, r, np.zeros((n_new,) + array.shape[1:], array.dtype)))
+            setattr(tree, name, spliced(array, at, r, np.zeros((n_new,) + array.shape[1:], array.dtype)))
     tree.nodes[at:at + r] = inserted
     shift = lambda v: np.where(v >= at + r, v + delta, v)  # noqa: E731 (old tree indices to new)
     _shift(tree.first[1:], at + r, delta)
@@ -370,25 +381,25 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     rows = _fill(tree, fresh, tree.code[fresh], tree.op[fresh], tree.k[fresh], tree.lo[fresh], tree.hi[fresh],
                  none, none, selected)
     halves_out = world_grid.primitive_halves(program.data[s0:s0 + r])
-    program.data = _spliced(program.data, s0, r, rows.data)
+    program.data = spliced(program.data, s0, r, rows.data)
     _typical_spliced(program, halves_out, world_grid.primitive_halves(rows.data))
     program.nodes[s0:s0 + r] = inserted
     program.bounds, program.unbounded = rows.bounds, rows.unbounded
     starts = np.arange(s0, s0 + n_new)
     past = s0 + r  # the first instruction after the place (old numbering)
     _shift(items.start, past, delta)
-    items.start = _spliced(items.start, j, r, starts)
+    items.start = spliced(items.start, j, r, starts)
     _shift(items.end, past + 1, delta)
-    items.end = _spliced(items.end, j, r, starts + 1)
+    items.end = spliced(items.end, j, r, starts + 1)
     _shift(items.parent, j + r, delta)
-    items.parent = _spliced(items.parent, j, r, np.full(n_new, -1))
-    items.group = _spliced(items.group, j, r, np.zeros(n_new, bool))
+    items.parent = spliced(items.parent, j, r, np.full(n_new, -1))
+    items.group = spliced(items.group, j, r, np.zeros(n_new, bool))
     if items.modified is not None:
-        items.modified = _spliced(items.modified, j, r, np.zeros(n_new, bool))
+        items.modified = spliced(items.modified, j, r, np.zeros(n_new, bool))
     _shift(items.node, at + r, delta)
-    items.node = _spliced(items.node, j, r, fresh)
+    items.node = spliced(items.node, j, r, fresh)
     for name in ("lo", "hi", "op", "k"):
-        setattr(items, name, _spliced(getattr(items, name), j, r, getattr(tree, name)[fresh]))
+        setattr(items, name, spliced(getattr(items, name), j, r, getattr(tree, name)[fresh]))
     items.primitives += delta
     splice = Patch([(s0, program.count)], [], (s0, r, n_new))
     if not use_grid:
@@ -425,7 +436,7 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     # the plan: the new items are top-level leaves, listed by their boxes where not empty
     for name, rows_ in (("leaf", np.ones(n_new, bool)), ("listed", ~empty), ("active", np.ones(n_new, bool)),
                         ("depth", np.zeros(n_new, np.int64)), ("first", first), ("last", last)):
-        setattr(plan, name, _spliced(getattr(plan, name), j, r, rows_))
+        setattr(plan, name, spliced(getattr(plan, name), j, r, rows_))
     listed = new_items[~empty]
     if len(listed):
         plan.first[listed], plan.last[listed] = world_grid.reach(items, listed, plan)
@@ -433,7 +444,7 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     # every run from past the place on moves with the instructions (a run that ends at the place stops
     # before what was put in; one that ends inside what was taken out lies in a cell listed again below)
     words = []
-    if delta:
+    if delta and past < count_before:  # (no run ends past the end of the list: an add or delete there)
         step = np.uint32(delta % (1 << 32))  # (unsigned sums wrap around: adding this subtracts -delta)
         later = table[:, 1] > past  # (a run's start is below its end: no start moves without its end)
         moved_runs = np.flatnonzero(later)

@@ -10,6 +10,8 @@ import wgpu
 
 from ..scene import Node, Primitive, Scene
 from ..scene.model import check_tree
+from ..sdf.mesh_field import SPEC
+from ..sdf.profiles import EXTRUDE, REVOLVE
 from . import grid as world_grid
 from . import incremental, mesh_atlas, profile_buffer, shaders
 from .layout import MATERIAL, MATERIAL_BINDINGS
@@ -114,9 +116,10 @@ class SceneBuffers:
         changes = scene.changes_since(self._key[0])
         if changes is None or not self.flat or self._key[2] != self.exact_within:
             return False
-        slots = self.program.data[:, P0 + 1].copy()  # (profile places: an edit of one profile moves others')
+        # (profile places: an edit of one profile moves others')
+        slots = self.program.data[:, P0 + 1].copy() if self._profiles else None
         done = incremental.patch(self.program, self.cells, changes, self._key[1], selected, self.use_grid,
-                                 self.exact_within)
+                                 self.exact_within, scene.children_window(self._key[0]))
         if done is None:
             return False
         program, cells, what = done
@@ -129,8 +132,11 @@ class SceneBuffers:
         program = dataclasses.replace(program)
         if typical is not None:
             program.__dict__["_typical_size"] = typical
-        grids = mesh_atlas.assign(program)  # (the slots of rewritten mesh instructions)
-        profiles = profile_buffer.assign(program)  # (and of rewritten profile solids)
+        # the slots of rewritten mesh instructions and profile solids (none where there were none and the
+        # patch wrote none)
+        grids = mesh_atlas.assign(program) if self.atlas.grids or _holds(program, what.rows, MESH_CODES) else []
+        profiles = profile_buffer.assign(program) if self._profiles or _holds(
+            program, what.rows, PROFILE_CODES) else []
         self.last_grid = "patched" if what.words is not None else "built"
         self.last_region = what.region if what.words is not None else None
         shift = what.shift
@@ -144,13 +150,13 @@ class SceneBuffers:
         rows = what.rows
         if profiles != self._profiles:  # a profile edited: its buffer is small, written whole
             self._write_profiles(profiles)
-            kept = min(len(slots), program.count)  # (a splice uploads the rows it moved)
-            moved = np.flatnonzero(program.data[:kept, P0 + 1] != slots[:kept])
-            rows = [*rows, *((int(r), int(r) + 1) for r in moved)]
+            if slots is not None:  # (where there were none, every one is among the rows written)
+                kept = min(len(slots), program.count)  # (a splice uploads the rows it moved)
+                moved = np.flatnonzero(program.data[:kept, P0 + 1] != slots[:kept])
+                rows = [*rows, *((int(r), int(r) + 1) for r in moved)]
         if what.spliced is not None:  # the materials' rows move with the instructions
             at, out, put = what.spliced
-            m = self._materials
-            self._materials = np.concatenate([m[:at], materials(program, at, at + put), m[at + out:]])
+            self._materials = incremental.spliced(self._materials, at, out, materials(program, at, at + put))
         fresh = (what.spliced[0], program.count) if what.spliced is not None else None
         for a, b in rows:
             if b > a:
@@ -263,6 +269,16 @@ class SceneBuffers:
             out.append({"binding": MATERIAL_BINDINGS.numbers["materials"],
                         "resource": {"buffer": self.materials, "offset": 0, "size": self.materials.size}})
         return out
+
+
+MESH_CODES = [SPEC.code]
+PROFILE_CODES = [EXTRUDE.code, REVOLVE.code]
+
+
+def _holds(program: Program, rows: list[tuple[int, int]], codes: list[int]) -> bool:
+    """Whether instructions ``rows`` (half-open ranges) of ``program`` hold one of ``codes``."""
+    ints = program.data.view(np.int32)
+    return any(np.isin(ints[a:b, CODE], codes).any() for a, b in rows if b > a)
 
 
 HALF_MAX = 65504.0  # the largest half float: the stack keeps emission as one

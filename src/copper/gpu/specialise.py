@@ -98,17 +98,26 @@ def _kinds(data: bool = False) -> dict:
 
 def data_bindings(program: Program) -> set[int]:
     """The binding numbers of the data buffers ``program``'s kinds read (DATA_BINDINGS)."""
-    used = set(np.unique(program.data.view(np.int32)[:, CODE]).tolist())
+    used = codes_used(program)
     return {SCENE_BINDINGS.numbers[name] for s in SPECS.values() if s.kind in DATA_BINDINGS and s.code in used
             for name in DATA_BINDINGS[s.kind]}
+
+
+def codes_used(program: Program) -> set[int]:
+    """The instruction codes ``program`` holds (a count of each, where np.unique would sort them)."""
+    code = program.data.view(np.int32)[:, CODE]
+    if not len(code):
+        return set()
+    low = int(code.min())
+    return set((np.flatnonzero(np.bincount(code - low)) + low).tolist())
 
 
 def _known_flags(program: Program, modified: bool = False) -> bool:
     """Whether every instruction's flags are ones the generated code knows (the selection's, and a
     stretched primitive's box bound, which boxed.wgsl applies; ``modified``: a node's modifiers, which the
     kinds pipeline runs as the interpreter does and the unrolled one does not)."""
-    flags = program.data.view(np.int32)[:, CODE + 3] & ((1 << JUMP_SHIFT) - 1)
-    return not (flags & ~(FLAG_SELECTED | FLAG_BOXED | (FLAG_MODIFIED if modified else 0))).any()
+    unknown = ((1 << JUMP_SHIFT) - 1) & ~(FLAG_SELECTED | FLAG_BOXED | (FLAG_MODIFIED if modified else 0))
+    return not (program.data.view(np.int32)[:, CODE + 3] & unknown).any()
 
 
 def structure(program: Program) -> bytes | None:
@@ -177,9 +186,8 @@ def kinds_key(program: Program) -> bytes | None:
     """The key of the kinds ``program`` (any encoding) uses: their codes with each one's distance
     function; None where it holds a code that is neither a kind the generator knows nor PUSH, POP or HINT,
     or flags it does not know."""
-    code = program.data.view(np.int32)[:, CODE]
     kinds = _kinds(data=True)
-    used = set(np.unique(code).tolist())
+    used = codes_used(program)
     if (not used <= set(kinds) | {CODE_PUSH, CODE_POP, CODE_HINT} or not used & set(kinds)
             or not _known_flags(program, modified=True)):
         return None
@@ -191,7 +199,7 @@ def kinds_source(program: Program) -> str:
     """``render.wgsl`` with the interpreter whose switch of primitives holds only ``program``'s kinds: on a
     driver that runs every case of a switch with lanes masked off (lavapipe), each step then pays for the
     kinds of this scene instead of all of them."""
-    codes = set(np.unique(program.data.view(np.int32)[:, CODE]).tolist())
+    codes = codes_used(program)
     used = [s for c, s in sorted(_kinds(data=True).items()) if c in codes]
     *cases, last = used
     switch = [f"        case PRIM_{s.kind.upper()}: {{ return {s.call()}; }}" for s in cases]

@@ -22,6 +22,10 @@ MAX_DEPTH = 16
 # files.MAX_FILE_BYTES (some 600 bytes a node at the deepest nesting, with full digits) and loads in
 # seconds, so a larger file is refused before its nodes are built.
 MAX_NODES = 500_000
+# Scene.remove keeps the positions of the children of at most this many groups, and of at most this many
+# nodes added to one of them since (or edits of its list since, beyond which they are made again)
+POSITIONS_GROUPS = 8
+POSITIONS_LATE = 1024
 
 
 class Light(f.Validated):
@@ -192,6 +196,12 @@ class Scene(f.Validated):
         that changed ("children" for a group's list); None where that is no longer known (rebuild)."""
         return self._tracker.changes_since(revision)
 
+    def children_window(self, revision: int, group: Group | None = None) -> tuple[int, int, int] | None:
+        """Where the children of ``group`` (the root's by default) changed after ``revision``: (a, old_end,
+        new_end), the list then and now differing at most in the then ``[a:old_end]`` being the now
+        ``[a:new_end]``; None where that is not known (see ``Tracker.children_window``)."""
+        return self._tracker.children_window(revision, self.root if group is None else group)
+
     @classmethod
     def of(cls, shape: Node | Scene, **settings: Any) -> Scene:
         """A scene holding ``shape`` (a scene is returned as it is)."""
@@ -259,6 +269,13 @@ class Scene(f.Validated):
                 object.__setattr__(n, "_auto_id", True)
             used.add(n.id)
         group.add(node, index)
+        kept = self.__dict__.get("_positions", {}).get(id(group))
+        span = self._tracker.spans.get(self._tracker.revision)  # (where the add put it, as it was noted)
+        if kept is not None and kept[0] is group and span is not None:
+            late = kept[3]
+            if len(late) >= POSITIONS_LATE:
+                late.clear()
+            late[id(node)] = (span[0], self._tracker.revision)
         if known is None or not self._added(known, nodes, group):
             self.validate()
         return node
@@ -268,7 +285,7 @@ class Scene(f.Validated):
         parent = self.parent_of(node)
         if parent is None:
             raise SceneError(f"scene: node '{node.name}' (id {node.id}) is not in the scene")
-        index = next(compress(naturals(), map(is_, parent.children, repeat(node))))
+        index = self._position(parent, node)
         del parent.children[index]  # (one entry in an open undo journal, not a copy of the list)
         if known is not None:  # taking a subtree out of a tree without modifiers keeps it valid
             by_id, parents = known
@@ -276,6 +293,42 @@ class Scene(f.Validated):
                 by_id.pop(n.id, None)
                 parents.pop(id(n), None)
             self._stamp(by_id, parents)
+
+    def _position(self, group: Group, node: Node) -> int:
+        """The index of ``node`` (a child of ``group``) in ``group``'s children. Where a group's children
+        were first looked up, their positions are kept (and those of nodes :meth:`add` put in since, with
+        the revision of each), brought up to date by the edits of the list that the tracker noted since
+        (``Tracker.children_spans``) and checked against the list, so that a delete in a long list does not
+        search it. Where they do not tell, the list is searched by identity (and the positions kept anew
+        where they were out of date)."""
+        kids, tracker = group.children, self._tracker
+        kept = self.__dict__.get("_positions")
+        if kept is None:
+            kept = {}
+            object.__setattr__(self, "_positions", kept)
+        entry = kept.get(id(group))
+        if entry is not None and entry[0] is group:
+            _, revision, base, late = entry
+            at, since = late.get(id(node), (base.get(id(node)), revision))
+            if at is None:  # (put in behind the scene's back since the positions were kept)
+                return next(compress(naturals(), map(is_, kids, repeat(node))))
+            spans = tracker.children_spans(since, group)
+            if spans is not None and len(spans) <= POSITIONS_LATE:
+                for i, r, k in spans:
+                    if at >= i + r:
+                        at += k - r
+                    elif at >= i:  # (taken out since, and put back)
+                        break
+                else:
+                    if at < len(kids) and kids[at] is node:
+                        late.pop(id(node), None)
+                        return at
+        if len(kept) >= POSITIONS_GROUPS:
+            kept.clear()
+        base = dict(zip(map(id, kids), naturals()))
+        kept[id(group)] = (group, tracker.revision, base, {})
+        at = base.get(id(node))
+        return at if at is not None else next(compress(naturals(), map(is_, kids, repeat(node))))
 
     def _checked(self) -> tuple[dict[int, Node], dict[int, Group]] | None:
         """The lookups of a tree that passed :meth:`validate` at its current revision and holds no

@@ -44,7 +44,9 @@ class Tracker:
 
     The log lets a cache that saw revision r ask what changed since (:meth:`changes_since`) and patch only
     that, however many caches there are. It keeps at most LOG_LIMIT entries: a cache further behind, or
-    one from before the log was restarted (a new root), gets None and rebuilds.
+    one from before the log was restarted (a new root), gets None and rebuilds. An edit of a group's
+    children that took some out or put some in at one place also notes where (``spans``), so that what
+    changed in a long list is found without comparing it whole (:meth:`children_window`).
 
     ``journal``, while it is a list (an undo step is open: ``copper.app.history``), gains what each edit
     changed before it changed it, so that the edit can be replayed backwards (:func:`replay`): a field's
@@ -53,7 +55,7 @@ class Tracker:
     edit, not the scene.
     """
 
-    __slots__ = ("revision", "next_id", "log", "log_from", "journal", "__weakref__")
+    __slots__ = ("revision", "next_id", "log", "log_from", "spans", "journal", "__weakref__")
     LOG_LIMIT = 1 << 14
 
     def __init__(self) -> None:
@@ -61,21 +63,29 @@ class Tracker:
         self.next_id = 1
         self.log: list[tuple[int, Node, str]] = []  # (revision after the edit, node, field or "children")
         self.log_from = 0  # the log holds every edit after this revision
+        # (index, taken out, put in) of each logged edit of a list of children that was one such splice, by
+        # the revision it made
+        self.spans: dict[int, tuple[int, int, int]] = {}
         self.journal: list[tuple] | None = None
 
-    def record(self, node: Node, name: str) -> None:
-        """Count an edit of ``node``'s field ``name`` ("children": its list of children)."""
+    def record(self, node: Node, name: str, span: tuple[int, int, int] | None = None) -> None:
+        """Count an edit of ``node``'s field ``name`` ("children": its list of children; ``span``: the
+        edit took ``span[1]`` children out at index ``span[0]`` and put ``span[2]`` in there)."""
         self.revision += 1
         log = self.log
         log.append((self.revision, node, name))
+        if span is not None:
+            self.spans[self.revision] = span
         if len(log) > self.LOG_LIMIT:
             drop = len(log) // 2
             self.log_from = log[drop - 1][0]
             del log[:drop]
+            self.spans = {r: v for r, v in self.spans.items() if r > self.log_from}
 
     def restart_log(self) -> None:
         """Forget the log: whatever happened before now is unknown to it (a new root, bulk renumbering)."""
         self.log.clear()
+        self.spans.clear()
         self.log_from = self.revision
 
     def changes_since(self, revision: int) -> list[tuple[Node, set[str]]] | None:
@@ -94,6 +104,47 @@ class Tracker:
         for _, node, name in log[lo:]:  # (nodes compare by value: keyed by identity)
             out.setdefault(id(node), (node, set()))[1].add(name)
         return list(out.values())
+
+    def children_spans(self, revision: int, group: Node) -> list[tuple[int, int, int]] | None:
+        """The edits of ``group``'s children after ``revision``, in order, each (index, taken out, put in);
+        None where they are not known (the log does not reach back, or an edit rewrote the list whole,
+        sliced or reordered it)."""
+        if revision < self.log_from or revision > self.revision:
+            return None
+        log, spans = self.log, self.spans
+        lo, hi = 0, len(log)
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if log[mid][0] <= revision:
+                lo = mid + 1
+            else:
+                hi = mid
+        out = []
+        for rev, node, name in log[lo:]:
+            if node is group and name == "children":
+                span = spans.get(rev)
+                if span is None:
+                    return None
+                out.append(span)
+        return out
+
+    def children_window(self, revision: int, group: Node) -> tuple[int, int, int] | None:
+        """Where ``group``'s children changed after ``revision``: (a, old_end, new_end) such that the list
+        then and the list now differ at most in the then ``[a:old_end]`` being the now ``[a:new_end]`` (the
+        children before ``a`` and after the ends are the same nodes; (0, 0, 0): no change); None where
+        that is not known (:meth:`children_spans`)."""
+        spans = self.children_spans(revision, group)
+        if spans is None:
+            return None
+        window = None
+        for i, r, k in spans:
+            if window is None:
+                window = (i, i + r, i + k)
+            else:  # (compose: what this edit touches joins what changed before it)
+                a, old_end, new_end = window
+                end = max(new_end, i + r)  # the end of both, in the list before this edit
+                window = (min(a, i), old_end + end - new_end, end - r + k)
+        return window or (0, 0, 0)
 
     def allocate(self) -> int:
         nid = self.next_id
@@ -136,11 +187,12 @@ def replay(entries: list[tuple]) -> list[tuple]:
                 assert kids[index] is child, "the journal does not match the tree"
                 list.__delitem__(kids, index)
                 out.append((node, REMOVE, index, child))
+                node._children_changed((index, 1, 0))
             else:
                 list.insert(kids, index, child)
                 adopt(child, node._trackers, renumber=False)
                 out.append((node, INSERT, index, child))
-            node._changed("children")
+                node._children_changed((index, 0, 1))
         elif what == LIST:
             kids = node.children
             out.append((node, LIST, tuple(kids)))
@@ -218,6 +270,12 @@ class Node(f.Validated):
         if trackers:  # most nodes under construction or outside any scene: skip the WeakSet's iterator
             for tracker in trackers:
                 tracker.record(self, name)
+
+    def _children_changed(self, span: tuple[int, int, int] | None) -> None:
+        """Count an edit of the node's children (a group's) that took ``span[1]`` out at index ``span[0]``
+        and put ``span[2]`` in there (None: another kind of edit), as ``Tracker.record`` notes it."""
+        for tracker in self._trackers:
+            tracker.record(self, "children", span)
 
     def _renumber(self, nid: int) -> None:
         """Give the node id ``nid`` (its default name follows), counted as an edit."""
@@ -715,31 +773,33 @@ class NodeList(list):
             raise IndexError("list index out of range")
         return i
 
-    def _joined(self, new) -> None:
-        """After an edit that put ``new`` (nodes) in the list."""
+    def _joined(self, new, span: tuple[int, int, int] | None = None) -> None:
+        """After an edit that put ``new`` (nodes) in the list (``span``: it took ``span[1]`` nodes out at
+        index ``span[0]`` and put ``span[2]`` in there; None: another kind of edit)."""
         g = self.group
         if g is not None and g._trackers:
             for c in new:
                 if isinstance(c, Node):
                     adopt(c, g._trackers)
-            g._changed("children")
+            g._children_changed(span)
 
     def append(self, node) -> None:
         self._journal(INSERT, len(self), node)
         list.append(self, node)
-        self._joined((node,))
+        self._joined((node,), (len(self) - 1, 0, 1))
 
     def insert(self, index, node) -> None:
-        self._journal(INSERT, self._index(index, insert=True), node)
+        i = self._index(index, insert=True)
+        self._journal(INSERT, i, node)
         list.insert(self, index, node)
-        self._joined((node,))
+        self._joined((node,), (i, 0, 1))
 
     def extend(self, nodes) -> None:
         nodes = list(nodes)
         for j, node in enumerate(nodes):
             self._journal(INSERT, len(self) + j, node)
         list.extend(self, nodes)
-        self._joined(nodes)
+        self._joined(nodes, (len(self) - len(nodes), 0, len(nodes)))
 
     def __iadd__(self, nodes) -> NodeList:
         self.extend(nodes)
@@ -754,29 +814,34 @@ class NodeList(list):
             self._journal(REMOVE, i, self[i])
             self._journal(INSERT, i, value)
         list.__setitem__(self, index, value)
-        self._joined(value if isinstance(index, slice) else (value,))
+        if isinstance(index, slice):
+            self._joined(value)
+        else:
+            self._joined((value,), (i, 1, 1))
 
     def remove(self, node) -> None:
         i = self.index(node)  # (the first equal one, as list.remove takes)
         self._journal(REMOVE, i, self[i])
         list.__delitem__(self, i)
-        self._joined(())
+        self._joined((), (i, 1, 0))
 
     def pop(self, index=-1):
         i = self._index(index)
         self._journal(REMOVE, i, self[i])
         node = list.pop(self, i)
-        self._joined(())
+        self._joined((), (i, 1, 0))
         return node
 
     def __delitem__(self, index) -> None:
+        span = None
         if isinstance(index, slice):
             self._journal(LIST, tuple(self))
         else:
             i = self._index(index)
             self._journal(REMOVE, i, self[i])
+            span = (i, 1, 0)
         list.__delitem__(self, index)
-        self._joined(())
+        self._joined((), span)
 
     def _left(name):
         def method(self, *args):
