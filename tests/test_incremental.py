@@ -9,6 +9,7 @@ from random_scenes import random_primitive, random_scene
 
 from copper.bench import scenes
 from copper.gpu import grid as world_grid
+from copper.gpu import specialise
 from copper.gpu.device import device as default_device
 from copper.gpu.program import encode
 from copper.gpu.scene_buffers import SceneBuffers, materials
@@ -72,8 +73,13 @@ def _check(buffers: SceneBuffers, scene, selected, device) -> None:
     for name, array in vars(fresh).items():  # (the patched tree's arrays too, for the next patch)
         if isinstance(array, np.ndarray):
             assert getattr(tree, name).tobytes() == array.tobytes(), name
-    # (what the patcher keeps between patches: the typical size, the root's children)
+    # (what the patcher keeps between patches: the typical size, the root's children, what the
+    # specialiser's keys read)
     assert world_grid.typical_size(buffers.program) == world_grid.typical_size(full)
+    assert specialise.codes_used(buffers.program) == specialise.codes_used(full)
+    assert specialise.kinds_key(buffers.program) == specialise.kinds_key(full)
+    assert [specialise._known_flags(buffers.program, m) for m in (False, True)] == [
+        specialise._known_flags(full, m) for m in (False, True)]
     assert getattr(tree, "_all_shown", all(c.visible for c in scene.root.children)) == all(
         c.visible for c in scene.root.children)
     for name in ("start", "end", "parent", "group", "lo", "hi", "op", "k", "node"):

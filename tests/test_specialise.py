@@ -265,6 +265,7 @@ def test_the_kinds_key_is_the_set_of_kinds():
     assert specialise.kinds_key(program) not in (None, both)
     numbers = specialise.SCENE_BINDINGS.numbers
     assert specialise.data_bindings(program) == {numbers["mesh_atlas"], numbers["mesh_grids"]}
+    program = encode(Scene(Group(children=[a.copy(), b.copy()])), flat=True)  # (a program keeps its codes)
     program.data.view(np.int32)[1, CODE] = _unknown_code()  # a code outside the primitives' table
     assert specialise.kinds_key(program) is None
 

@@ -13,7 +13,7 @@ from ..scene.model import check_tree
 from ..sdf.mesh_field import SPEC
 from ..sdf.profiles import EXTRUDE, REVOLVE
 from . import grid as world_grid
-from . import incremental, mesh_atlas, profile_buffer, shaders
+from . import incremental, mesh_atlas, profile_buffer, shaders, specialise
 from .layout import MATERIAL, MATERIAL_BINDINGS
 from .program import CODE, CODE_PUSH, INST_FLOATS, P0, SCENE_BINDINGS, SCENE_INFO, Program, encode
 
@@ -129,9 +129,12 @@ class SceneBuffers:
         # bakes ops in) sees a changed one
         count = self.program.count
         typical = program.__dict__.get("_typical_size")  # (grid.typical_size, just computed above)
+        old = self.program
         program = dataclasses.replace(program)
         if typical is not None:
             program.__dict__["_typical_size"] = typical
+        if what.spliced is None:  # (the same instructions rewritten: what the specialiser keys on stays)
+            program.__dict__.update({k: old.__dict__[k] for k in specialise.KEPT if k in old.__dict__})
         # the slots of rewritten mesh instructions and profile solids (none where there were none and the
         # patch wrote none)
         grids = mesh_atlas.assign(program) if self.atlas.grids or _holds(program, what.rows, MESH_CODES) else []

@@ -103,21 +103,31 @@ def data_bindings(program: Program) -> set[int]:
             for name in DATA_BINDINGS[s.kind]}
 
 
-def codes_used(program: Program) -> set[int]:
-    """The instruction codes ``program`` holds (a count of each, where np.unique would sort them)."""
-    code = program.data.view(np.int32)[:, CODE]
-    if not len(code):
-        return set()
-    low = int(code.min())
-    return set((np.flatnonzero(np.bincount(code - low)) + low).tolist())
+def codes_used(program: Program) -> frozenset[int]:
+    """The instruction codes ``program`` holds, kept on it (``KEPT``)."""
+    found = program.__dict__.get("_codes")
+    if found is None:
+        code = program.data.view(np.int32)[:, CODE]
+        low = int(code.min()) if len(code) else 0
+        found = program.__dict__["_codes"] = frozenset((np.flatnonzero(np.bincount(code - low)) + low).tolist())
+    return found
 
 
 def _known_flags(program: Program, modified: bool = False) -> bool:
     """Whether every instruction's flags are ones the generated code knows (the selection's, and a
     stretched primitive's box bound, which boxed.wgsl applies; ``modified``: a node's modifiers, which the
     kinds pipeline runs as the interpreter does and the unrolled one does not)."""
-    unknown = ((1 << JUMP_SHIFT) - 1) & ~(FLAG_SELECTED | FLAG_BOXED | (FLAG_MODIFIED if modified else 0))
-    return not (program.data.view(np.int32)[:, CODE + 3] & unknown).any()
+    odd = program.__dict__.get("_odd_flags")  # (every flag but those two that some instruction holds)
+    if odd is None:
+        flags = program.data.view(np.int32)[:, CODE + 3] & ((1 << JUMP_SHIFT) - 1) & ~(FLAG_SELECTED | FLAG_BOXED)
+        odd = program.__dict__["_odd_flags"] = int(np.bitwise_or.reduce(flags)) if len(flags) else 0
+    return not odd & ~(FLAG_MODIFIED if modified else 0)
+
+
+# What the keys of a program's kinds read and keep on it, which a patch that puts no instruction in or
+# takes none out keeps (it rewrites the instructions of the same nodes: the same codes, and of the flags
+# only the selection's and the box bound's change); SceneBuffers carries them over
+KEPT = ("_codes", "_odd_flags")
 
 
 def structure(program: Program) -> bytes | None:
