@@ -6,7 +6,9 @@ a full build, then a move, an add and a delete, ``--reps`` times; then a drag of
 object selected. Latency on a GPU is about these plus the frame there.
 
 Usage: python benchmarks/bench_edit_cpu.py [--n 10000,100000] [--scenes mixed] [--reps 5] [--size 160x90]
-Run it with another checkout's ``src`` on PYTHONPATH, alternately, to compare two versions."""
+Run it with another checkout's ``src`` on PYTHONPATH, alternately, to compare two versions: its lines are
+those benchmarks/interleave.py compares (``python benchmarks/interleave.py --rounds 3 BASE HEAD --
+benchmarks/bench_edit_cpu.py``, each tree holding this script)."""
 
 from __future__ import annotations
 
@@ -89,8 +91,8 @@ def main() -> None:
         for n in map(int, args.n.split(",")):
             res = measure(kind, n, args.reps, args.drag, size)
             for name, row in res.items():
-                print(f"{kind} n={n} {name:8s} cpu {row['cpu']:8.2f} ms (edit {row['edit']:7.2f}, update "
-                      f"{row['update']:7.2f}; slowest {row['max']:8.2f}) [{row['how']}]", flush=True)
+                print(f"{kind} n={n} {name} cpu: median {row['cpu']:.2f} ms (edit {row['edit']:.2f}, update "
+                      f"{row['update']:.2f}; slowest {row['max']:.2f}) [{row['how']}]", flush=True)
             if args.json:
                 with open(args.json, "a") as fh:
                     fh.write(json.dumps({"scene": kind, "n": n, **res}) + "\n")
