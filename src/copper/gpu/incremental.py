@@ -381,6 +381,14 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     rows = _fill(tree, fresh, tree.code[fresh], tree.op[fresh], tree.k[fresh], tree.lo[fresh], tree.hi[fresh],
                  none, none, selected)
     halves_out = world_grid.primitive_halves(program.data[s0:s0 + r])
+    counts = program.__dict__.get("_code_counts")  # (Program.code_counts, kept: those taken out and put in)
+    if counts is not None:
+        counts = counts - np.bincount(ints[s0:s0 + r, CODE], minlength=len(counts))
+        put = np.bincount(rows.data.view(np.int32)[:, CODE], minlength=len(counts))
+        if len(put) == len(counts):
+            program.__dict__["_code_counts"] = counts + put
+        else:
+            program.__dict__.pop("_code_counts")
     program.data = spliced(program.data, s0, r, rows.data)
     _typical_spliced(program, halves_out, world_grid.primitive_halves(rows.data))
     program.nodes[s0:s0 + r] = inserted

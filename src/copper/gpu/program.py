@@ -153,6 +153,15 @@ class Program:
         """``data`` as (n,) records of the INST layout, by field name (a view)."""
         return self.data.view(INST.dtype)[:, 0]
 
+    def code_counts(self) -> np.ndarray:
+        """How many instructions hold each code (index: the code), kept on the program: a patch that
+        moves instructions (copper.gpu.incremental) counts what it puts in and takes out."""
+        found = self.__dict__.get("_code_counts")
+        if found is None:
+            found = self.__dict__["_code_counts"] = np.bincount(self.data.view(np.int32)[:, CODE],
+                                                                minlength=CODE_HINT + 1)
+        return found
+
 
 def _floats(nodes: list[Node], name: str) -> np.ndarray:
     """The float field ``name`` of every node, as an array (one C-level pass, no per-node Python code)."""

@@ -133,8 +133,7 @@ class SceneBuffers:
         program = dataclasses.replace(program)
         if typical is not None:
             program.__dict__["_typical_size"] = typical
-        if what.spliced is None:  # (the same instructions rewritten: what the specialiser keys on stays)
-            program.__dict__.update({k: old.__dict__[k] for k in specialise.KEPT if k in old.__dict__})
+        program.__dict__.update({k: old.__dict__[k] for k in specialise.KEPT if k in old.__dict__})
         # the slots of rewritten mesh instructions and profile solids (none where there were none and the
         # patch wrote none)
         grids = mesh_atlas.assign(program) if self.atlas.grids or _holds(program, what.rows, MESH_CODES) else []

@@ -104,13 +104,8 @@ def data_bindings(program: Program) -> set[int]:
 
 
 def codes_used(program: Program) -> frozenset[int]:
-    """The instruction codes ``program`` holds, kept on it (``KEPT``)."""
-    found = program.__dict__.get("_codes")
-    if found is None:
-        code = program.data.view(np.int32)[:, CODE]
-        low = int(code.min()) if len(code) else 0
-        found = program.__dict__["_codes"] = frozenset((np.flatnonzero(np.bincount(code - low)) + low).tolist())
-    return found
+    """The instruction codes ``program`` holds (Program.code_counts)."""
+    return frozenset(np.flatnonzero(program.code_counts()).tolist())
 
 
 def _known_flags(program: Program, modified: bool = False) -> bool:
@@ -124,10 +119,11 @@ def _known_flags(program: Program, modified: bool = False) -> bool:
     return not odd & ~(FLAG_MODIFIED if modified else 0)
 
 
-# What the keys of a program's kinds read and keep on it, which a patch that puts no instruction in or
-# takes none out keeps (it rewrites the instructions of the same nodes: the same codes, and of the flags
-# only the selection's and the box bound's change); SceneBuffers carries them over
-KEPT = ("_codes", "_odd_flags")
+# What the keys of a program's kinds read and keep on it, which a patch keeps: it rewrites the instructions
+# of the same nodes (the same codes, and of the flags only the selection's and the box bound's change) and
+# splices in or out primitives without modifiers, whose codes it counts (Program.code_counts);
+# SceneBuffers carries them over
+KEPT = ("_code_counts", "_odd_flags")
 
 
 def structure(program: Program) -> bytes | None:
