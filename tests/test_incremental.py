@@ -82,6 +82,9 @@ def _check(buffers: SceneBuffers, scene, selected, device) -> None:
         specialise._known_flags(full, m) for m in (False, True)]
     assert getattr(tree, "_all_shown", all(c.visible for c in scene.root.children)) == all(
         c.visible for c in scene.root.children)
+    if "_item_of" in vars(tree):  # (kept through splices: the item of each tree index)
+        from copper.gpu import incremental
+        assert incremental._item_of(full).tobytes() == tree._item_of.tobytes()
     for name in ("start", "end", "parent", "group", "lo", "hi", "op", "k", "node"):
         assert getattr(buffers.program.items, name).tobytes() == getattr(full.items, name).tobytes(), name
     assert buffers.cells.words.tobytes() == cells.words.tobytes()

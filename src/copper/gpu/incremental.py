@@ -349,13 +349,15 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     fresh = np.arange(at, at + n_new)
     gone_boxes = [(tree.lo[i].copy(), tree.hi[i].copy(), float(tree.k[i]), int(tree.op[i])) for i in range(at, at + r)]
     out_boxes = (tree.lo[at:at + r].copy(), tree.hi[at:at + r].copy(), tree.k[at:at + r].copy())
-    for cache in ("_index", "_item_of"):
-        tree.__dict__.pop(cache, None)
+    tree.__dict__.pop("_index", None)
+    item_of = tree.__dict__.pop("_item_of")  # (spliced with the tree below: the items after the place shift)
+    _shift(item_of, j + r, delta)
     n = len(tree.nodes)
     for name, array in list(vars(tree).items()):  # the arrays by tree index (prims: by primitive)
         if isinstance(array, np.ndarray) and len(array) == n and name != "prims":
             setattr(tree, name, spliced(array, at, r, np.zeros((n_new,) + array.shape[1:], array.dtype)))
     tree.nodes[at:at + r] = inserted
+    tree._item_of = spliced(item_of, at, r, np.arange(j, j + n_new))
     shift = lambda v: np.where(v >= at + r, v + delta, v)  # noqa: E731 (old tree indices to new)
     _shift(tree.first[1:], at + r, delta)
     _shift(tree.parent, at + r, delta)
