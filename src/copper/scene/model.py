@@ -270,12 +270,14 @@ class Scene(f.Validated):
             used.add(n.id)
         group.add(node, index)
         kept = self.__dict__.get("_positions", {}).get(id(group))
-        span = self._tracker.spans.get(self._tracker.revision)  # (where the add put it, as it was noted)
+        tracker = self._tracker
+        last = tracker.log[-1] if tracker.log else None  # (where the add put it, as the tracker noted it)
+        span = tracker.spans.get(tracker.revision) if last is not None and last[1] is group else None
         if kept is not None and kept[0] is group and span is not None:
             late = kept[3]
             if len(late) >= POSITIONS_LATE:
                 late.clear()
-            late[id(node)] = (span[0], self._tracker.revision)
+            late[id(node)] = (span[0], tracker.revision)
         if known is None or not self._added(known, nodes, group):
             self.validate()
         return node
