@@ -27,7 +27,9 @@ The edit's size, but for a few passes over arrays in C. After a full build ``pre
 hull (so that its box refolds by the children that changed or were spliced), the primitives' sorted
 half-extents (the typical size after a splice) and every array a splice moves in a buffer with room
 (``ROOM``), so that a splice moves in place what follows the place and nothing before it; a few changed
-nodes are found by the tree's id array, without an index of the whole tree.
+nodes are found by the tree's id array, without an index of the whole tree, and the root's children are
+compared with the encoded ones only where the scene's tracker noted that the list changed
+(``Scene.children_window``).
 
 What is rebuilt
 ---------------
