@@ -249,36 +249,40 @@ def test_children_window_brackets_the_changes_of_a_list_of_children():
     assert s.children_window(revision) is None
 
 
-def test_remove_finds_the_node_by_kept_positions(monkeypatch):
+def test_remove_finds_the_node_by_kept_positions():
     """Scene.remove in a long list of children finds its node from the positions it keeps, brought up to
-    date by the tracker, after adds, deletes and edits of the list made behind the scene's back; it
-    searches the list (and keeps its positions anew) only where those do not tell."""
-    from copper.scene import model
+    date by the tracker, after adds, deletes and edits of the list made behind the scene's back; it makes
+    them again only where they do not tell (a node put in behind its back, a list reordered)."""
     rng = np.random.default_rng(8)
     s = Scene(Group(children=[Sphere(1.0, position=(i, 0, 0)) for i in range(300)]))
     want = list(s.root.children)
-    s.remove(want.pop(150))  # (the first delete keeps the positions)
-    kept = s._positions[id(s.root)]
-    searches = []
-    real = model.compress
-    monkeypatch.setattr(model, "compress", lambda *a: searches.append(1) or real(*a))
-    for step in range(60):
+    s.remove(want.pop(150))  # (the first delete makes the positions)
+    behind: set[int] = set()  # nodes put in behind the scene's back since the positions were made
+    made = 0
+    for step in range(80):
+        kept = s._positions[id(s.root)]
         what = step % 4
         if what == 0:
             at = int(rng.integers(len(want) + 1))
             want.insert(at, s.add(Sphere(0.5), index=at))
-        elif what == 1:  # behind the scene's back: the tracker still notes where
+        elif what == 1:  # behind the scene's back: the tracker still notes where, but not the node
             at = int(rng.integers(len(want) + 1))
             node = Sphere(0.7)
             s.root.children.insert(at, node)
             want.insert(at, node)
+            behind.add(id(node))
         else:
             node = want.pop(int(rng.integers(len(want))))
             s.remove(node)
+            again = s._positions[id(s.root)] is not kept
+            assert again == (id(node) in behind), step
+            if again:
+                behind.clear()
+                made += 1
         assert [id(c) for c in s.root.children] == [id(c) for c in want], step
-    assert s._positions[id(s.root)] is kept  # (never made again)
-    assert len(searches) <= 2, len(searches)  # (only nodes put in behind its back)
-    s.root.children.reverse()  # the tracker cannot tell where: searched
+    assert made <= 4, made
+    kept = s._positions[id(s.root)]
+    s.root.children.reverse()  # the tracker cannot tell where: made again
     want = list(s.root.children)
     s.remove(want.pop(7))
     assert [id(c) for c in s.root.children] == [id(c) for c in want]

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import math
-from itertools import chain, compress, repeat
-from itertools import count as naturals
-from operator import attrgetter, is_
+from itertools import chain, repeat
+from operator import attrgetter
 from typing import Any, ClassVar
 
 import numpy as np
@@ -301,8 +300,8 @@ class Scene(f.Validated):
         were first looked up, their positions are kept (and those of nodes :meth:`add` put in since, with
         the revision of each), brought up to date by the edits of the list that the tracker noted since
         (``Tracker.children_spans``) and checked against the list, so that a delete in a long list does not
-        search it. Where they do not tell, the list is searched by identity (and the positions kept anew
-        where they were out of date)."""
+        search it. Where they do not tell (a node put in behind the scene's back, a list sorted), the
+        positions are made again."""
         kids, tracker = group.children, self._tracker
         kept = self.__dict__.get("_positions")
         if kept is None:
@@ -312,9 +311,7 @@ class Scene(f.Validated):
         if entry is not None and entry[0] is group:
             _, revision, base, late = entry
             at, since = late.get(id(node), (base.get(id(node)), revision))
-            if at is None:  # (put in behind the scene's back since the positions were kept)
-                return next(compress(naturals(), map(is_, kids, repeat(node))))
-            spans = tracker.children_spans(since, group)
+            spans = None if at is None else tracker.children_spans(since, group)  # (None: put in behind its back)
             if spans is not None and len(spans) <= POSITIONS_LATE:
                 for i, r, k in spans:
                     if at >= i + r:
@@ -325,12 +322,11 @@ class Scene(f.Validated):
                     if at < len(kids) and kids[at] is node:
                         late.pop(id(node), None)
                         return at
-        if len(kept) >= POSITIONS_GROUPS:
+        if id(group) not in kept and len(kept) >= POSITIONS_GROUPS:
             kept.clear()
-        base = dict(zip(map(id, kids), naturals()))
+        base = dict(zip(map(id, reversed(kids)), range(len(kids) - 1, -1, -1)))  # (the first of each: a search's)
         kept[id(group)] = (group, tracker.revision, base, {})
-        at = base.get(id(node))
-        return at if at is not None else next(compress(naturals(), map(is_, kids, repeat(node))))
+        return base[id(node)]  # (parent_of says it is there)
 
     def _checked(self) -> tuple[dict[int, Node], dict[int, Group]] | None:
         """The lookups of a tree that passed :meth:`validate` at its current revision and holds no
