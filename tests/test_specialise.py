@@ -253,9 +253,10 @@ def test_the_kinds_key_is_the_set_of_kinds():
     def key(*nodes):
         return specialise.kinds_key(encode(Scene(Group(children=list(nodes))), flat=True))
     a, b = copper.sphere(1), copper.box((1, 1, 1), position=(2, 0, 0))
-    both = key(a, b)
+    both = key(a, b.copy(k=0.1))
     assert both is not None
     assert key(b.copy(), a.copy(op="subtract", k=0.3), Group(children=[a.copy(), a.copy()])) == both
+    assert key(a, b) not in (None, both)  # hard unions alone: the fold is a minimum (UNIONS)
     assert key(a.copy(), a.copy()) != both and key(a, b, copper.torus(1, 0.2)) != both
     program = encode(Scene(Group(children=[a.copy(), b.copy()])), flat=True)
     program.data.view(np.int32)[1, CODE + 3] |= 128  # a flag the generated code does not know
@@ -319,3 +320,55 @@ def test_the_race_repeats_a_fast_frame_so_that_the_frames_decide():
     r.RACE_SECONDS = 0.0  # a frame slower than the budget: drawn once a timing
     calls = {"base": [], "special": []}
     assert r._race("special") is True and set(calls["base"] + calls["special"]) == {1}
+
+
+def test_hard_unions_alone_fold_by_a_minimum():
+    """A flat list of primitives folded by hard unions alone, none stretched nor modified, is drawn by the
+    kinds pipeline built with UNIONS; anything else in the list keeps the interpreter's fold."""
+    a, b = copper.sphere(1), copper.box((1, 1, 1), position=(2, 0, 0))
+
+    def unions(*nodes):
+        return specialise.unions(encode(Scene(Group(children=list(nodes))), flat=True))
+    turned = b.copy(rotation=transform.axis_angle((1, 2, 3), 40.0), scale=1.5)
+    assert unions(a, b) and unions(a, turned, copper.torus(1, 0.2, visible=False))
+    assert not unions(a, b.copy(k=0.2)) and not unions(a, b.copy(op="subtract"))
+    assert not unions(a, b.copy(op="intersect"))
+    assert not unions(a, Group(children=[b.copy(), a.copy()]))  # a group: PUSH and POP
+    assert not unions(a, b.copy(scale=(1, 2, 1)))  # stretched: its distance is raised to its box's (FLAG_BOXED)
+    assert not unions(a, b.copy(modifiers=[copper.Round(0.1)]))
+    assert not specialise.unions(encode(Scene(Group(children=[])), flat=True))
+
+
+def test_the_minimum_draws_the_interpreters_image_and_evaluates_as_much(renderers, kinds_renderer):
+    plain, _ = renderers
+    rng = np.random.default_rng(5)
+    kinds = [copper.sphere, lambda r, **kw: copper.box((r, 0.7 * r, r), **kw),
+             lambda r, **kw: copper.torus(r, 0.3 * r, **kw)]
+    nodes = [kinds[i % 3](float(rng.uniform(0.2, 0.4)), position=tuple(rng.uniform(-2, 2, 3)),
+                          rotation=transform.axis_angle(rng.normal(size=3), float(rng.uniform(0, 180))),
+                          color=tuple(rng.uniform(0.2, 0.9, 3))) for i in range(specialise.MAX_INSTRUCTIONS + 6)]
+    nodes[3].scale = 1.7
+    scene = Scene(Group(children=nodes), floor=True, camera=Camera(yaw=20, pitch=30, distance=7))
+    program = encode(scene, flat=True)
+    assert specialise.unions(program) and specialise.structure(program) is not None
+    selected = frozenset({nodes[0].id, nodes[4].id})
+    frame = _specialised(kinds_renderer, scene, selected, variant=specialise.KINDS)
+    entry = kinds_renderer.specialiser.entries[specialise.KINDS, specialise.kinds_key(program)]
+    assert entry.build[-1] is True  # built with UNIONS
+    reference = plain.render(scene, SIZE, selected)
+    assert {n.id for n in nodes[:6]} <= set(np.unique(reference.ids).tolist())
+    _same_image(frame, reference)
+    assert (frame.ids == reference.ids).all()
+    # the same primitives at every step: the interpreter's counting build against the kinds pipeline's
+    counts = []
+    for specialised in (False, True):
+        r = Renderer(plain.device, count=True)
+        r.specialiser.race = lambda special, base: False
+        if not specialised:
+            r.specialiser = None
+        r.render(scene, SIZE)
+        if specialised:
+            r.settle()
+            assert r.specialiser.variant(r.active_pipeline()) == specialise.KINDS
+        counts.append(r.render(scene, SIZE).depth)
+    assert counts[0].max() > 10 and (counts[0] == counts[1]).all()

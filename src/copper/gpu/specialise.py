@@ -188,6 +188,15 @@ def bind_entries(scene_entries: list[dict]) -> list[dict]:
         e for e in scene_entries if e["binding"] == MATERIAL_BINDINGS.numbers["materials"]]
 
 
+def unions(program: Program) -> bool:
+    """Whether every instruction of ``program`` is a primitive folded in by a hard union, none of them boxed
+    or modified: the kinds pipeline then folds a cell by a minimum alone (``scene.wgsl``'s UNIONS)."""
+    ints = program.data.view(np.int32)
+    primitives = np.isin(ints[:, CODE], list(_kinds(data=True))).all()
+    hard = (ints[:, CODE + 1] == OP_CODES["union"]).all() and (program.data[:, COLOR_K + 3] <= 0.0).all()
+    return bool(program.count and primitives and hard and not (ints[:, CODE + 3] & (FLAG_BOXED | FLAG_MODIFIED)).any())
+
+
 def kinds_key(program: Program) -> bytes | None:
     """The key of the kinds ``program`` (any encoding) uses: their codes with each one's distance
     function; None where it holds a code that is neither a kind the generator knows nor PUSH, POP or HINT,
@@ -198,7 +207,7 @@ def kinds_key(program: Program) -> bytes | None:
             or not _known_flags(program, modified=True)):
         return None
     return repr((sorted((c, kinds[c].call()) for c in used if c in kinds),
-                 modifier_records.kinds_mask(program.modifiers))).encode()
+                 modifier_records.kinds_mask(program.modifiers), unions(program))).encode()
 
 
 def kinds_source(program: Program) -> str:
@@ -351,19 +360,19 @@ class Specialiser:
                 # the kinds pipeline keeps the code of the modifier kinds the scene uses, and only theirs
                 mods = modifier_records.kinds_mask(program.modifiers)
                 data = data_bindings(program) if variant == KINDS else set()
-                build = code, variant, mods, data
+                build = code, variant, mods, data, variant == KINDS and unions(program)
                 entry = self.entries[variant, key] = _Entry(_builder.submit(self._build, *build), build=build)
                 while len(self.entries) > CACHE:
                     self.entries.popitem(last=False)
         return entry
 
-    def _build(self, code: str, variant: str, mods: int, data: set[int],
+    def _build(self, code: str, variant: str, mods: int, data: set[int], flat: bool,
                entry_point: str = "render") -> wgpu.GPUComputePipeline:
         # wgpu-py 0.32's create_compute_pipeline_async creates the pipeline synchronously on wgpu-native,
         # so the worker thread is what keeps the compile off the frame
         module = self.device.create_shader_module(label=f"render-{variant}", code=code)
-        constants = ({**self.interpreter, "MODIFIERS": float(mods != 0), "MOD_KINDS": float(mods)}
-                     if variant == KINDS else self.constants)
+        constants = ({**self.interpreter, "MODIFIERS": float(mods != 0), "MOD_KINDS": float(mods),
+                      "UNIONS": float(flat)} if variant == KINDS else self.constants)
         pipeline = self.device.create_compute_pipeline(layout="auto", compute={
             "module": module, "entry_point": entry_point, "constants": constants})
         self._built[id(pipeline)] = variant, data, entry_point == "fused"  # (before the warm-up draw, which binds it)

@@ -7,10 +7,16 @@
 // without modifiers compile it out (MODIFIERS), and elsewhere scene_info.modified skips it.
 $$ if SAMPLE
 fn scene_sample(p: vec3f) -> Sample {
+    if (UNIONS) {
+        return union_sample(p);
+    }
     var sp: i32 = 0;
     var acc = empty_sample();   // the top of the stack, kept unpacked
 $$ else
 fn scene_distance(p: vec3f) -> f32 {
+    if (UNIONS) {
+        return union_distance(p);
+    }
     var sp: i32 = 0;
     var acc = FAR;   // the top of the stack, kept in a register
 $$ endif

@@ -14,6 +14,10 @@ override HINTS: bool = true;
 // False where no node has modifiers: the compiler then drops their code (which lavapipe would otherwise
 // run, masked, once per cell run of every evaluation).
 override MODIFIERS: bool = true;
+// True where every instruction is a primitive folded in by a hard union, none boxed and none modified (a
+// flat row or cloud of shapes, as the world grid lists it): the fold is then a minimum over the cell's
+// runs, with no stack, no box test and no operator (copper/gpu/specialise.py builds such a pipeline).
+override UNIONS: bool = false;
 
 {{ Inst }}
 
@@ -234,6 +238,44 @@ var<private> mod_slots: array<Slot, MAX_NESTED>;
 // call (on lavapipe that was a large part of a step's cost); every slot is written before it is read.
 var<private> stack_slots: array<Slot, STACK>;
 var<private> stack_d: array<f32, STACK>;
+
+// UNIONS: the nearest of the cell's primitives (the first of equals, as the fold takes it), capped.
+fn union_distance(p: vec3f) -> f32 {
+    let cell = grid_cell(p);
+    var d = FAR;
+    for (var run = cell.run; run < cell.end; run++) {
+        let r = cell_run(run, 0u);
+        for (var i = r.x; i < r.y; i++) {
+            evaluations++;
+            d = min(d, primitive_distance(insts[i].code.x, node_local(i, p), insts[i].p0) * insts[i].misc.x);
+        }
+    }
+    return min(d, cell.cap);
+}
+
+fn union_sample(p: vec3f) -> Sample {
+    let cell = grid_cell(p);
+    var d = FAR;
+    var at = 0u;
+    for (var run = cell.run; run < cell.end; run++) {
+        let r = cell_run(run, 0u);
+        for (var i = r.x; i < r.y; i++) {
+            evaluations++;
+            let di = primitive_distance(insts[i].code.x, node_local(i, p), insts[i].p0) * insts[i].misc.x;
+            if (di < d) {
+                d = di;
+                at = i;
+            }
+        }
+    }
+    if (d >= FAR) {
+        var s = empty_sample();
+        s.d = min(s.d, cell.cap);
+        return s;
+    }
+    let code = insts[at].code;
+    return Sample(min(d, cell.cap), insts[at].color_k.rgb, material(at), code.z, code.w & FLAGS_MASK);
+}
 
 // One loop, two variants: scene_sample(p), the distance, colour, id and flags of the scene at world point
 // p, with its stack packed in Slots; and scene_distance(p), the distance alone (what marching and shadows
