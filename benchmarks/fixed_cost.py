@@ -6,7 +6,8 @@ row (copper.bench.timing: GPU timestamps around the pass where the adapter has t
         [--modes copper,seed-compute,original] [--rounds 5] [--frames 5]
 
 A mode copper:fused or copper:split forces Copper's frame to one fused pass or to the plain pass and the
-listed tiles (copper alone: its measured choice); the ratios are to the first copper mode named.
+listed tiles (copper alone: its measured choice); copper:generic builds no narrowed kinds pipeline
+(copper.gpu.specialise.NARROW: what drew before it). The ratios are to the first copper mode named.
 A case is scene:N:floor. Per mode: the median over rounds of each round's median frame (ms), the least and
 the most of those, and Copper's ratio to each other mode within each round (median, least, most). Copper's
 own parts, where its renderer has them: the plain pass alone (the sky and the floor, every pixel) and the
@@ -60,8 +61,10 @@ def main() -> None:
     names = a.modes.split(",")
     modes = {name: make(name.split(":")[0], None) for name in names}
     for name, mode in modes.items():  # copper:fused and copper:split force a frame's passes
-        if ":" in name:
+        if name.endswith(("fused", "split")):
             mode.renderer.fused = name.split(":")[1] == "fused"
+        elif name == "copper:generic":  # no narrowed kinds pipeline (scene.wgsl's UNIONS and TRANSLATED)
+            mode.renderer.specialiser.narrow = False
     device = next(iter(modes.values())).renderer.device
     print(f"device: {device.adapter.info['device']}; rounds {a.rounds} x {a.frames} frames")
     for size in (tuple(int(v) for v in s.split("x")) for s in a.sizes.split(",")):

@@ -250,15 +250,19 @@ def test_the_kinds_pipeline_keys_on_the_modifier_kinds_it_compiles_in():
     assert key(ball.rounded(0.1)) != key(ball.twisted(0.1)) != key(ball)
 
 
-def test_the_kinds_pipeline_draws_modified_scenes_as_the_interpreter():
-    scene = Scene.of(copper.group(copper.box((0.3, 1, 0.1)).twisted(0.3), copper.sphere(0.3).translated(1, 0, 0)
-                                  .repeated_polar(6)), floor=True)
+@pytest.mark.parametrize("turned", [True, False])
+def test_the_kinds_pipeline_draws_modified_scenes_as_the_interpreter(turned):
+    box = copper.box((0.3, 1, 0.1)).twisted(0.3)
+    if turned:
+        box.rotation = copper.scene.transform.axis_angle((0, 0, 1), 20.0)
+    scene = Scene.of(copper.group(box, copper.sphere(0.3).translated(1, 0, 0).repeated_polar(6)), floor=True)
     size = (64, 48)
     scene.camera = copper.frame_camera(scene, size, Camera(yaw=20, pitch=30))
     fast = Renderer()
     fast.render(scene, size)
     fast.settle(120)
-    assert fast.specialiser.variant(fast.active_pipeline()) == specialise.KINDS
+    # moved only, the primitives are drawn by the kinds pipeline narrowed to translations (TRANSLATED)
+    assert fast.specialiser.variant(fast.active_pipeline()) == (specialise.KINDS if turned else specialise.NARROW)
     drawn = fast.render(scene, size)
     brute = Renderer(accelerate=False).render(scene, size)
     assert (drawn.ids == brute.ids).mean() >= 0.999 and (drawn.ids > 0).mean() > 0.03

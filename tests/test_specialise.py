@@ -115,14 +115,15 @@ def test_undo_finds_its_pipeline_and_large_scenes_get_the_kinds_one():
     assert r.active_pipeline() is r.pipeline  # a new structure: the interpreter until it is built
     scene.root.children.remove(extra)  # undo
     r.render(scene, SIZE)
-    assert r.active_pipeline() is first and len(r.specialiser.entries) == 2  # its kinds and unrolled ones
-    kinds = next(e.future.result() for (v, _), e in r.specialiser.entries.items() if v == specialise.KINDS)
+    assert r.active_pipeline() is first and len(r.specialiser.entries) == 3  # its kinds, narrow and unrolled ones
+    narrow = next(e.future.result() for (v, _), e in r.specialiser.entries.items() if v == specialise.NARROW)
     big = Scene(Group(children=[copper.sphere(0.1, position=(i * 0.3, 0, 0))
                                 for i in range(specialise.MAX_INSTRUCTIONS + 1)]))
     r.render(big, SIZE)
-    # spheres only, as before: the kinds pipeline draws at once, and none is unrolled
-    assert r.active_pipeline() is kinds
-    assert r.settle() is True and r.active_pipeline() is kinds and len(r.specialiser.entries) == 2
+    # spheres only, moved only and in a union, as before: the narrowed kinds pipeline draws at once, and
+    # none is unrolled
+    assert r.active_pipeline() is narrow
+    assert r.settle() is True and r.active_pipeline() is narrow and len(r.specialiser.entries) == 3
 
 
 def test_nothing_is_built_until_the_structure_is_still(monkeypatch):
@@ -133,7 +134,7 @@ def test_nothing_is_built_until_the_structure_is_still(monkeypatch):
     assert r.active_pipeline() is r.pipeline and not r.specialiser.entries
     monkeypatch.setattr(specialise, "STABLE_S", 0.0)
     r.active_pipeline()  # the clock has run out: the builds start on the worker thread
-    assert sorted(v for v, _ in r.specialiser.entries) == [specialise.KINDS, specialise.UNROLLED]
+    assert sorted(v for v, _ in r.specialiser.entries) == [specialise.KINDS, specialise.NARROW, specialise.UNROLLED]
     assert r.settle()
 
 
@@ -143,9 +144,9 @@ def test_the_race_keeps_the_kinds_pipeline_where_it_is_faster():
     r.specialiser.race = lambda special, base: raced.append((special, base)) and False
     scene = Scene(Group(children=[copper.sphere(1)]), camera=Camera(distance=6))
     r.render(scene, SIZE)
-    assert r.settle() and _variant(r) == specialise.KINDS
+    assert r.settle() and _variant(r) == specialise.NARROW
     assert [(r.specialiser.variant(a), r.specialiser.variant(b)) for a, b in raced] == [
-        (specialise.UNROLLED, specialise.KINDS)]  # raced once, against the kinds pipeline
+        (specialise.UNROLLED, specialise.NARROW)]  # raced once, against the (narrowed) kinds pipeline
 
 
 def test_the_generated_fold_has_no_loop_and_a_statement_per_instruction():
@@ -244,7 +245,7 @@ def test_the_kinds_pipeline_serves_scenes_of_any_size(renderers, kinds_renderer)
                   camera=Camera(yaw=20, pitch=30, distance=7))
     key = specialise.structure(encode(scene, flat=True))
     assert key is not None  # known, but too large to unroll
-    frame = _specialised(kinds_renderer, scene, variant=specialise.KINDS)
+    frame = _specialised(kinds_renderer, scene, variant=specialise.NARROW)
     assert (specialise.UNROLLED, key) not in kinds_renderer.specialiser.entries
     _same_image(frame, plain.render(scene, SIZE))
 
@@ -253,10 +254,9 @@ def test_the_kinds_key_is_the_set_of_kinds():
     def key(*nodes):
         return specialise.kinds_key(encode(Scene(Group(children=list(nodes))), flat=True))
     a, b = copper.sphere(1), copper.box((1, 1, 1), position=(2, 0, 0))
-    both = key(a, b.copy(k=0.1))
+    both = key(a, b)
     assert both is not None
     assert key(b.copy(), a.copy(op="subtract", k=0.3), Group(children=[a.copy(), a.copy()])) == both
-    assert key(a, b) not in (None, both)  # hard unions alone: the fold is a minimum (UNIONS)
     assert key(a.copy(), a.copy()) != both and key(a, b, copper.torus(1, 0.2)) != both
     program = encode(Scene(Group(children=[a.copy(), b.copy()])), flat=True)
     program.data.view(np.int32)[1, CODE + 3] |= 128  # a flag the generated code does not know
@@ -287,7 +287,7 @@ def test_the_kinds_pipeline_draws_mesh_nodes_and_profile_solids(renderers, kinds
     numbers = specialise.SCENE_BINDINGS.numbers
     assert specialise.data_bindings(program) == {numbers["mesh_atlas"], numbers["mesh_grids"], numbers["profiles"]}
     assert specialise.structure(program) is None  # not unrolled
-    frame = _specialised(kinds_renderer, scene, variant=specialise.KINDS)
+    frame = _specialised(kinds_renderer, scene, variant=specialise.NARROW)  # (hard unions)
     reference = plain.render(scene, SIZE)
     assert {n.id for n in scene.root.children} <= set(np.unique(reference.ids).tolist())
     _same_image(frame, reference)
@@ -322,53 +322,100 @@ def test_the_race_repeats_a_fast_frame_so_that_the_frames_decide():
     assert r._race("special") is True and set(calls["base"] + calls["special"]) == {1}
 
 
-def test_hard_unions_alone_fold_by_a_minimum():
-    """A flat list of primitives folded by hard unions alone, none stretched nor modified, is drawn by the
-    kinds pipeline built with UNIONS; anything else in the list keeps the interpreter's fold."""
+def _narrowing(*nodes):
+    return specialise.narrowing(encode(Scene(Group(children=list(nodes))), flat=True))
+
+
+def test_what_narrows_the_kinds_pipeline():
+    """UNIONS: a flat list of primitives folded by hard unions alone, none stretched nor modified;
+    TRANSLATED: every primitive moved only (no rotation, no scale). Either gives a narrowed kinds pipeline,
+    whose key is the kinds pipeline's with them; neither, none."""
     a, b = copper.sphere(1), copper.box((1, 1, 1), position=(2, 0, 0))
-
-    def unions(*nodes):
-        return specialise.unions(encode(Scene(Group(children=list(nodes))), flat=True))
     turned = b.copy(rotation=transform.axis_angle((1, 2, 3), 40.0), scale=1.5)
-    assert unions(a, b) and unions(a, turned, copper.torus(1, 0.2, visible=False))
-    assert not unions(a, b.copy(k=0.2)) and not unions(a, b.copy(op="subtract"))
-    assert not unions(a, b.copy(op="intersect"))
-    assert not unions(a, Group(children=[b.copy(), a.copy()]))  # a group: PUSH and POP
-    assert not unions(a, b.copy(scale=(1, 2, 1)))  # stretched: its distance is raised to its box's (FLAG_BOXED)
-    assert not unions(a, b.copy(modifiers=[copper.Round(0.1)]))
-    assert not specialise.unions(encode(Scene(Group(children=[])), flat=True))
+    both, union, moved, neither = ({"UNIONS": u, "TRANSLATED": t} for u, t in ((1.0, 1.0), (1.0, 0.0), (0.0, 1.0),
+                                                                                (0.0, 0.0)))
+    assert _narrowing(a, b) == both and _narrowing(a, turned, copper.torus(1, 0.2, visible=False)) == union
+    assert _narrowing(a, b.copy(k=0.2)) == moved and _narrowing(a, b.copy(op="subtract")) == moved
+    assert _narrowing(a, b.copy(op="intersect")) == moved
+    assert _narrowing(a, Group(children=[b.copy(), a.copy()], position=(1, 2, 3))) == moved  # PUSH and POP
+    assert _narrowing(a, b.copy(scale=(1, 2, 1))) == neither  # stretched: raised to its box's distance (BOXED)
+    assert _narrowing(a, b.copy(modifiers=[copper.Round(0.1)])) == moved
+    assert _narrowing(turned, b.copy(k=0.2)) == neither
+    # the first rows decide first: a rotation far down the list
+    far = [copper.sphere(0.1, position=(i, 0, 0)) for i in range(300)]
+    assert _narrowing(*far) == both and _narrowing(*far[:-1], turned) == union
+    assert _narrowing(*far[:-1], b.copy(k=0.2)) == moved and _narrowing(*far[:-1], turned.copy(k=0.2)) == neither
+    assert specialise.narrowing(encode(Scene(Group(children=[])), flat=True)) == neither
+
+    def keys(*nodes):
+        program = encode(Scene(Group(children=list(nodes))), flat=True)
+        return specialise.kinds_key(program), specialise.narrow_key(program)
+    kinds, narrow = keys(a, b)
+    assert narrow.startswith(kinds) and narrow != kinds
+    assert keys(a.copy(position=(3, 1, 2)), b.copy(color=(0, 1, 0), size=(2, 1, 1))) == (kinds, narrow)  # data
+    assert keys(a, turned)[0] == kinds and keys(a, turned)[1] not in (None, narrow)
+    assert keys(a, turned.copy(k=0.2)) == (kinds, None)
 
 
-def test_the_minimum_draws_the_interpreters_image_and_evaluates_as_much(renderers, kinds_renderer):
+@pytest.fixture(scope="module")
+def counters(renderers):
+    """Counting builds (the depth image holds the primitives each pixel evaluated): the interpreter's, and
+    one that draws with the kinds pipelines (the race never picks the unrolled one)."""
+    device = renderers[0].device
+    interpreted, kinds = Renderer(device, count=True), Renderer(device, count=True)
+    interpreted.specialiser = None
+    kinds.specialiser.race = lambda special, base: False
+    return interpreted, kinds
+
+
+@pytest.mark.parametrize("moved", [False, True])
+def test_the_narrowed_pipeline_draws_the_interpreters_image_and_evaluates_as_much(renderers, kinds_renderer, counters,
+                                                                                 moved):
+    """UNIONS (rotated and scaled primitives of three kinds, a selection) and TRANSLATED with smooth and
+    cutting ops: ids equal, depth and colour within the tests' tolerance, the same evaluations per pixel."""
     plain, _ = renderers
     rng = np.random.default_rng(5)
     kinds = [copper.sphere, lambda r, **kw: copper.box((r, 0.7 * r, r), **kw),
              lambda r, **kw: copper.torus(r, 0.3 * r, **kw)]
     nodes = [kinds[i % 3](float(rng.uniform(0.2, 0.4)), position=tuple(rng.uniform(-2, 2, 3)),
-                          rotation=transform.axis_angle(rng.normal(size=3), float(rng.uniform(0, 180))),
                           color=tuple(rng.uniform(0.2, 0.9, 3))) for i in range(specialise.MAX_INSTRUCTIONS + 6)]
-    nodes[3].scale = 1.7
+    for i, node in enumerate(nodes):
+        if moved:
+            node.k, node.op = float(rng.choice([0.0, 0.2])), "subtract" if i % 5 == 4 else "union"
+        else:
+            node.rotation = transform.axis_angle(rng.normal(size=3), float(rng.uniform(0, 180)))
+            node.scale = float(rng.uniform(0.8, 1.5))
     scene = Scene(Group(children=nodes), floor=True, camera=Camera(yaw=20, pitch=30, distance=7))
     program = encode(scene, flat=True)
-    assert specialise.unions(program) and specialise.structure(program) is not None
+    expected = {"UNIONS": float(not moved), "TRANSLATED": float(moved)}
+    assert specialise.narrowing(program) == expected
     selected = frozenset({nodes[0].id, nodes[4].id})
-    frame = _specialised(kinds_renderer, scene, selected, variant=specialise.KINDS)
-    entry = kinds_renderer.specialiser.entries[specialise.KINDS, specialise.kinds_key(program)]
-    assert entry.build[-1] is True  # built with UNIONS
+    frame = _specialised(kinds_renderer, scene, selected, variant=specialise.NARROW)
+    entry = kinds_renderer.specialiser.entries[specialise.NARROW, specialise.narrow_key(program)]
+    assert {n: entry.build[2][n] for n in expected} == expected  # the constants it was built with
     reference = plain.render(scene, SIZE, selected)
-    assert {n.id for n in nodes[:6]} <= set(np.unique(reference.ids).tolist())
+    assert len(set(np.unique(reference.ids).tolist()) & {n.id for n in nodes}) >= 10
     _same_image(frame, reference)
     assert (frame.ids == reference.ids).all()
-    # the same primitives at every step: the interpreter's counting build against the kinds pipeline's
-    counts = []
-    for specialised in (False, True):
-        r = Renderer(plain.device, count=True)
-        r.specialiser.race = lambda special, base: False
-        if not specialised:
-            r.specialiser = None
-        r.render(scene, SIZE)
-        if specialised:
-            r.settle()
-            assert r.specialiser.variant(r.active_pipeline()) == specialise.KINDS
-        counts.append(r.render(scene, SIZE).depth)
-    assert counts[0].max() > 10 and (counts[0] == counts[1]).all()
+    interpreted, narrowed = counters
+    counts = interpreted.render(scene, SIZE).depth
+    _specialised(narrowed, scene, variant=specialise.NARROW)
+    assert counts.max() > 10 and (counts == narrowed.render(scene, SIZE).depth).all()
+
+
+def test_an_edit_that_ends_the_narrowing_keeps_the_kinds_pipeline_until_the_next_is_built(renderers, kinds_renderer):
+    plain, _ = renderers
+    nodes = [copper.sphere(0.4, position=(i - 3.0, 0, 0)) for i in range(7)]
+    scene = Scene(Group(children=nodes), floor=True, camera=Camera(yaw=10, pitch=20, distance=6))
+    first = _specialised(kinds_renderer, scene, variant=specialise.NARROW)
+    narrow = kinds_renderer.active_pipeline()
+    _same_image(first, plain.render(scene, SIZE))
+    for edit in (lambda n: setattr(n, "k", 0.3), lambda n: setattr(n, "rotation", transform.axis_angle((0, 0, 1), 30))):
+        edit(nodes[3])
+        frame = kinds_renderer.render(scene, SIZE)
+        assert _variant(kinds_renderer) == specialise.KINDS  # not the interpreter, not the stale narrow one
+        _same_image(frame, plain.render(scene, SIZE))
+    assert specialise.narrow_key(kinds_renderer.scene.program) is None  # a smooth k and a rotation: no narrowing
+    nodes[3].k, nodes[3].rotation = 0.0, (1.0, 0.0, 0.0, 0.0)
+    kinds_renderer.render(scene, SIZE)
+    assert kinds_renderer.active_pipeline() is narrow  # undone: its pipeline again

@@ -60,7 +60,7 @@ from .program import (
     Program,
 )
 
-KINDS, UNROLLED = "kinds", "unrolled"  # the two kinds of specialised pipeline (Specialiser)
+KINDS, NARROW, UNROLLED = "kinds", "narrow", "unrolled"  # the kinds of specialised pipeline (Specialiser)
 STABLE_S = 0.3  # seconds a structure stays the current one before its pipeline is built
 MAX_INSTRUCTIONS = 64  # larger structures are never specialised (docs/performance.md: where it stops paying)
 UNIFORM_BYTES = 1 << 16  # WebGPU's default maxUniformBufferBindingSize
@@ -188,13 +188,36 @@ def bind_entries(scene_entries: list[dict]) -> list[dict]:
         e for e in scene_entries if e["binding"] == MATERIAL_BINDINGS.numbers["materials"]]
 
 
-def unions(program: Program) -> bool:
-    """Whether every instruction of ``program`` is a primitive folded in by a hard union, none of them boxed
-    or modified: the kinds pipeline then folds a cell by a minimum alone (``scene.wgsl``'s UNIONS)."""
-    ints = program.data.view(np.int32)
-    primitives = np.isin(ints[:, CODE], list(_kinds(data=True))).all()
-    hard = (ints[:, CODE + 1] == OP_CODES["union"]).all() and (program.data[:, COLOR_K + 3] <= 0.0).all()
-    return bool(program.count and primitives and hard and not (ints[:, CODE + 3] & (FLAG_BOXED | FLAG_MODIFIED)).any())
+_IDENTITY = np.eye(3, 4, dtype=np.float32).ravel()  # a map's 12 floats (m0, m1, m2) that translate alone, but t
+
+
+def _narrowing(data: np.ndarray) -> tuple[bool, bool]:
+    """(UNIONS, TRANSLATED) of instructions ``data`` (rows of a program whose kinds the generator knows)."""
+    ints = data.view(np.int32)
+    code, flags = ints[:, CODE], ints[:, CODE + 3]
+    prims = code < CODE_PUSH
+    boxed = (flags & FLAG_BOXED) != 0
+    hard = (ints[:, CODE + 1] == OP_CODES["union"]).all() and (data[:, COLOR_K + 3] <= 0.0).all()
+    union = bool(prims.all() and hard and not (flags & (FLAG_BOXED | FLAG_MODIFIED)).any())
+    off = data[:, M0:M0 + 12] != _IDENTITY
+    off[:, 3::4] = False  # (the translation)
+    words = off.view(np.uint32)  # each row's 12 flags as 3 words: faster than .any(axis=1)
+    moved = ((words[:, 0] | words[:, 1] | words[:, 2]) == 0) & (data[:, MISC] == 1.0) & ~boxed
+    return union, bool((moved | ~prims).all())
+
+
+def narrowing(program: Program) -> dict[str, float]:
+    """The override constants of ``scene.wgsl`` that narrow the kinds pipeline to ``program`` (whose kinds
+    the generator knows: ``kinds_key``): UNIONS where every instruction is a primitive folded in by a hard
+    union, none of them boxed or modified (the fold of a cell is then a minimum alone), and TRANSLATED
+    where every primitive's map is a translation alone (p + t: no 3x3 map, no distance scale, never
+    boxed). The first rows are looked at first: most scenes that do not narrow show it there."""
+    head = 256
+    union, moved = _narrowing(program.data[:head]) if program.count else (False, False)
+    if (union or moved) and program.count > head:
+        rest = _narrowing(program.data[head:])
+        union, moved = union and rest[0], moved and rest[1]
+    return {"UNIONS": float(union), "TRANSLATED": float(moved)}
 
 
 def kinds_key(program: Program) -> bytes | None:
@@ -207,7 +230,15 @@ def kinds_key(program: Program) -> bytes | None:
             or not _known_flags(program, modified=True)):
         return None
     return repr((sorted((c, kinds[c].call()) for c in used if c in kinds),
-                 modifier_records.kinds_mask(program.modifiers), unions(program))).encode()
+                 modifier_records.kinds_mask(program.modifiers))).encode()
+
+
+def narrow_key(program: Program) -> bytes | None:
+    """The key of ``program``'s narrowed kinds pipeline: its kinds key with ``narrowing``'s constants;
+    None where it has no kinds key or nothing narrows (a scene of smooth or cutting ops and rotations)."""
+    key = kinds_key(program)
+    narrow = narrowing(program) if key is not None else {}
+    return key + repr(sorted(narrow.items())).encode() if any(narrow.values()) else None
 
 
 def kinds_source(program: Program) -> str:
@@ -263,8 +294,9 @@ class Specialiser:
         self.entries: OrderedDict[tuple[str, bytes], _Entry] = OrderedDict()
         self._lock = threading.Lock()
         self._program: Program | None = None
-        self._keys: dict[str, bytes | None] = {KINDS: None, UNROLLED: None}
+        self._keys: dict[str, bytes | None] = {KINDS: None, NARROW: None, UNROLLED: None}
         self._since = 0.0
+        self.narrow = True  # False: no narrowed kinds pipeline is built (the benchmark's copper:generic)
         # id of each pipeline built: (KINDS or UNROLLED, the data bindings it reads, whether it is a fused
         # twin): what it binds
         self._built: dict[int, tuple[str, set[int], bool]] = {}
@@ -274,6 +306,7 @@ class Specialiser:
         if program is self._program:
             return
         keys = {KINDS: kinds_key(program) if program.count else None,
+                NARROW: narrow_key(program) if program.count and self.narrow else None,
                 UNROLLED: structure(program) if 0 < program.count <= MAX_INSTRUCTIONS else None}
         if keys != self._keys or self._program is None:
             self._since = time.perf_counter()
@@ -283,7 +316,11 @@ class Specialiser:
         """The pipeline to draw the current program with, or None for the interpreter; starts the builds
         once the structure has been stable for STABLE_S."""
         build = time.perf_counter() - self._since >= STABLE_S
+        # the narrowed pipeline is built first; the kinds one after it, so that an edit which ends the
+        # narrowing (a rotation, a smooth k) keeps a pipeline of these kinds while the next is built
+        narrow = self._ready(self._entry(NARROW, build))
         base = self._ready(self._entry(KINDS, build))
+        base = narrow or base
         entry = self._entry(UNROLLED, build)
         special = self._ready(entry)
         if special is None:
@@ -294,7 +331,7 @@ class Specialiser:
 
     def settle(self, timeout: float | None = None) -> wgpu.GPUComputePipeline | None:
         """Build (now, whatever the clock) and measure the current structure's pipelines, waiting for them."""
-        for variant in (KINDS, UNROLLED):
+        for variant in (NARROW, KINDS, UNROLLED):
             entry = self._entry(variant, True)
             for future in () if entry is None else (entry.future, entry.twin or entry.future):
                 try:
@@ -334,7 +371,7 @@ class Specialiser:
         variant = self.variant(pipeline)
         if variant == UNROLLED:
             return bind_entries(scene_entries)
-        if variant == KINDS:  # the interpreter's own buffers, and the data buffers of the scene's kinds
+        if variant in (KINDS, NARROW):  # the interpreter's own buffers, and the data buffers of the scene's kinds
             core = {SCENE_BINDINGS.numbers[n] for n in ("insts", "scene_info", "cells", "mods")}
             keep = core | self._built[id(pipeline)][1] | {MATERIAL_BINDINGS.numbers["materials"]}
             return [e for e in scene_entries if e["binding"] in keep]
@@ -356,23 +393,25 @@ class Specialiser:
                 self.entries.move_to_end((variant, key))
             elif build:
                 # generated here: the worker then only compiles
-                code = kinds_source(program) if variant == KINDS else source(program)
+                code = source(program) if variant == UNROLLED else kinds_source(program)
                 # the kinds pipeline keeps the code of the modifier kinds the scene uses, and only theirs
                 mods = modifier_records.kinds_mask(program.modifiers)
-                data = data_bindings(program) if variant == KINDS else set()
-                build = code, variant, mods, data, variant == KINDS and unions(program)
+                overrides = {} if variant == UNROLLED else {
+                    "MODIFIERS": float(mods != 0), "MOD_KINDS": float(mods),
+                    **(narrowing(program) if variant == NARROW else {})}
+                data = set() if variant == UNROLLED else data_bindings(program)
+                build = code, variant, overrides, data
                 entry = self.entries[variant, key] = _Entry(_builder.submit(self._build, *build), build=build)
                 while len(self.entries) > CACHE:
                     self.entries.popitem(last=False)
         return entry
 
-    def _build(self, code: str, variant: str, mods: int, data: set[int], flat: bool,
+    def _build(self, code: str, variant: str, overrides: dict[str, float], data: set[int],
                entry_point: str = "render") -> wgpu.GPUComputePipeline:
         # wgpu-py 0.32's create_compute_pipeline_async creates the pipeline synchronously on wgpu-native,
         # so the worker thread is what keeps the compile off the frame
         module = self.device.create_shader_module(label=f"render-{variant}", code=code)
-        constants = ({**self.interpreter, "MODIFIERS": float(mods != 0), "MOD_KINDS": float(mods),
-                      "UNIONS": float(flat)} if variant == KINDS else self.constants)
+        constants = self.constants if variant == UNROLLED else {**self.interpreter, **overrides}
         pipeline = self.device.create_compute_pipeline(layout="auto", compute={
             "module": module, "entry_point": entry_point, "constants": constants})
         self._built[id(pipeline)] = variant, data, entry_point == "fused"  # (before the warm-up draw, which binds it)

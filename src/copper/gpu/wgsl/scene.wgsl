@@ -18,6 +18,9 @@ override MODIFIERS: bool = true;
 // flat row or cloud of shapes, as the world grid lists it): the fold is then a minimum over the cell's
 // runs, with no stack, no box test and no operator (copper/gpu/specialise.py builds such a pipeline).
 override UNIONS: bool = false;
+// True where every primitive's map is a translation alone (no rotation, no scale, so none is boxed either):
+// its local point is p + t, with no 3x3 map and no distance scale.
+override TRANSLATED: bool = false;
 
 {{ Inst }}
 
@@ -71,9 +74,21 @@ fn node_local(i: u32, p: vec3f) -> vec3f {
     return vec3f(dot(m0.xyz, p) + m0.w, dot(m1.xyz, p) + m1.w, dot(m2.xyz, p) + m2.w);
 }
 
-fn inst_distance(i: u32, kind: i32, p: vec3f) -> f32 {
+// Primitive i's distance at world point p before boxed.wgsl's bound: its field at its local point, in world
+// units.
+fn own_distance(i: u32, kind: i32, p: vec3f) -> f32 {
     evaluations++;
-    return boxed_distance(i, primitive_distance(kind, node_local(i, p), insts[i].p0) * insts[i].misc.x, p);
+    if (TRANSLATED) {
+        return primitive_distance(kind, p + vec3f(insts[i].m0.w, insts[i].m1.w, insts[i].m2.w), insts[i].p0);
+    }
+    return primitive_distance(kind, node_local(i, p), insts[i].p0) * insts[i].misc.x;
+}
+
+fn inst_distance(i: u32, kind: i32, p: vec3f) -> f32 {
+    if (TRANSLATED) {
+        return own_distance(i, kind, p);
+    }
+    return boxed_distance(i, own_distance(i, kind, p), p);
 }
 
 
@@ -246,8 +261,7 @@ fn union_distance(p: vec3f) -> f32 {
     for (var run = cell.run; run < cell.end; run++) {
         let r = cell_run(run, 0u);
         for (var i = r.x; i < r.y; i++) {
-            evaluations++;
-            d = min(d, primitive_distance(insts[i].code.x, node_local(i, p), insts[i].p0) * insts[i].misc.x);
+            d = min(d, own_distance(i, insts[i].code.x, p));
         }
     }
     return min(d, cell.cap);
@@ -260,8 +274,7 @@ fn union_sample(p: vec3f) -> Sample {
     for (var run = cell.run; run < cell.end; run++) {
         let r = cell_run(run, 0u);
         for (var i = r.x; i < r.y; i++) {
-            evaluations++;
-            let di = primitive_distance(insts[i].code.x, node_local(i, p), insts[i].p0) * insts[i].misc.x;
+            let di = own_distance(i, insts[i].code.x, p);
             if (di < d) {
                 d = di;
                 at = i;
