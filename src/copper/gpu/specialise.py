@@ -14,6 +14,15 @@ What stays data
     mesh nodes, profile solids and nodes with modifiers are drawn by the kinds pipeline (see Specialiser)
     but never unrolled.
 
+The narrowed kinds pipeline
+    Scenes of any size whose whole list is a flat union of primitives (hard, none stretched nor modified:
+    a row, a cloud of shapes) or whose primitives are all moved only (no rotation, no scale) get the kinds
+    pipeline with ``scene.wgsl``'s UNIONS (a cell's fold is a minimum: no stack, no box test, no
+    operator) or TRANSLATED (p + t: no 3x3 map, no distance scale) set (``narrowing``). On lavapipe the
+    row of 200 with the floor draws 1.6 to 1.8 times as fast (docs/performance.md). Its key is the kinds
+    key with those two facts, so a move or an add keeps it; an edit that ends them (a smooth k, a rotation)
+    draws with the plain kinds pipeline, built after it, until the next is built.
+
 When a pipeline is built
     Once a structure has been the current one for STABLE_S (so a run of edits builds nothing), on a worker
     thread: the renderer never waits for a compile. Pipelines are kept by the structure's key, so undo and
@@ -272,12 +281,13 @@ class _Entry:
 class Specialiser:
     """One renderer's specialised pipelines by structure, and the choice for the current one.
 
-    Two kinds of pipeline, built on the worker thread in this order once a structure is still:
-    ``kinds``, the interpreter with its switch of primitives cut to the kinds the scene uses (any size:
-    its key is that set of kinds, so adding a node of a kind already there keeps it), which then stands in
-    for the interpreter; and, for at most MAX_INSTRUCTIONS, ``unrolled``, the fold as straight-line code
-    (its key the whole structure), drawn where the race says it beats the kinds pipeline (or, until that is
-    built, the interpreter).
+    Three kinds of pipeline, built on the worker thread in this order once a structure is still:
+    ``narrow``, the kinds pipeline narrowed to the scene's fold and maps (``narrowing``; only where they
+    narrow it), then ``kinds``, the interpreter with its switch of primitives cut to the kinds the scene
+    uses (any size: its key is that set of kinds, so adding a node of a kind already there keeps it), which
+    then stand in for the interpreter (the narrowed one where it is built); and, for at most
+    MAX_INSTRUCTIONS, ``unrolled``, the fold as straight-line code (its key the whole structure), drawn
+    where the race says it beats the (narrowed) kinds pipeline (or, until that is built, the interpreter).
 
     ``constants``: the render pipeline's override constants (those of ``scene.wgsl`` left out) and
     ``interpreter``: the interpreter's (all of them); ``warm`` draws a pixel with a new pipeline on the
@@ -359,7 +369,7 @@ class Specialiser:
         return self._ready(_Entry(entry.twin)) if entry.twin is not None else None
 
     def variant(self, pipeline: wgpu.GPUComputePipeline | None) -> str | None:
-        """KINDS or UNROLLED for a pipeline this specialiser built, else None (the interpreter)."""
+        """KINDS, NARROW or UNROLLED for a pipeline this specialiser built, else None (the interpreter)."""
         return self._built.get(id(pipeline), (None,))[0]
 
     def is_fused(self, pipeline: wgpu.GPUComputePipeline) -> bool:
