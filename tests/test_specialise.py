@@ -395,8 +395,9 @@ def test_the_narrowed_pipeline_draws_the_interpreters_image_and_evaluates_as_muc
     assert {n: entry.build[2][n] for n in expected} == expected  # the constants it was built with
     reference = plain.render(scene, SIZE, selected)
     assert len(set(np.unique(reference.ids).tolist()) & {n.id for n in nodes}) >= 10
-    _same_image(frame, reference)
-    assert (frame.ids == reference.ids).all()
+    # the same bits (a partial frame keeps pixels that another pipeline drew: copper.gpu.renderer)
+    assert (frame.ids == reference.ids).all() and (frame.color == reference.color).all()
+    assert np.array_equal(frame.depth, reference.depth)
     interpreted, narrowed = counters
     counts = interpreted.render(scene, SIZE).depth
     _specialised(narrowed, scene, variant=specialise.NARROW)

@@ -267,27 +267,21 @@ fn union_distance(p: vec3f) -> f32 {
     return min(d, cell.cap);
 }
 
+// (once a pixel, so each primitive goes through fold() as the interpreter's does: the same bits, where the
+// minimum alone would take the nearest colour exactly and fold() blends to it, a + (b - a) * 1)
 fn union_sample(p: vec3f) -> Sample {
     let cell = grid_cell(p);
-    var d = FAR;
-    var at = 0u;
+    var acc = empty_sample();
     for (var run = cell.run; run < cell.end; run++) {
         let r = cell_run(run, 0u);
         for (var i = r.x; i < r.y; i++) {
-            let di = own_distance(i, insts[i].code.x, p);
-            if (di < d) {
-                d = di;
-                at = i;
-            }
+            let code = insts[i].code;
+            let s = Sample(own_distance(i, code.x, p), insts[i].color_k.rgb, material(i), code.z, code.w & FLAGS_MASK);
+            acc = fold(acc, s, OP_UNION, 0.0);
         }
     }
-    if (d >= FAR) {
-        var s = empty_sample();
-        s.d = min(s.d, cell.cap);
-        return s;
-    }
-    let code = insts[at].code;
-    return Sample(min(d, cell.cap), insts[at].color_k.rgb, material(at), code.z, code.w & FLAGS_MASK);
+    acc.d = min(acc.d, cell.cap);
+    return acc;
 }
 
 // One loop, two variants: scene_sample(p), the distance, colour, id and flags of the scene at world point
