@@ -31,9 +31,11 @@ elif [ $PART = f ]; then
   at head 150 mixed-100k $B --frames ${F:-20} --scenes mixed --n ${N:-100000} --floor on --modes copper --json $O/mixed-100k.json
   at start 150 mixed-100k-start $B --frames ${F:-20} --scenes mixed --n ${N:-100000} --floor on --modes copper
   at head 200 rc-100k $B --frames ${F:-20} --scenes row,clustered --n ${N:-100000} --floor on --modes copper --json $O/rc-100k.json
-  at head 100 cpu $(echo python3 benchmarks/bench_edit_cpu.py --n 10000,${N:-100000} --reps 5 --drag 10)
-  # 18: the row against seed-compute
+  at head 100 cpu python3 benchmarks/bench_edit_cpu.py --n 10000,${N:-100000} --reps 5 --drag 10
+  at start 100 cpu-start python3 benchmarks/bench_edit_cpu.py --n 10000,${N:-100000} --reps 5 --drag 10
+  # 18: the row against seed-compute, and the narrowed kinds pipeline against the kinds one (generic)
   at head 80 spec-row $B --frames ${F:-30} --scenes row --n 1,5,20,50,200 --floor off,on --modes copper,seed-compute --seed-max-n 200 --no-edits --json $O/spec-row.json
+  at head 120 narrow python3 benchmarks/fixed_cost.py --sizes $S --cases row:20:off,row:50:off,row:200:off,row:20:on,row:50:on,row:200:on --modes copper,copper:generic,seed-compute --rounds 5 --frames ${F:-30}
 elif [ $PART = a ]; then
   # 13: the shading's cost against 4f82530 (old), interleaved with now (head)
   shade head new; shade old old; shade head new2; shade old old2

@@ -420,3 +420,29 @@ def test_an_edit_that_ends_the_narrowing_keeps_the_kinds_pipeline_until_the_next
     nodes[3].k, nodes[3].rotation = 0.0, (1.0, 0.0, 0.0, 0.0)
     kinds_renderer.render(scene, SIZE)
     assert kinds_renderer.active_pipeline() is narrow  # undone: its pipeline again
+
+
+def test_a_patch_carries_what_narrows_the_kinds_pipeline():
+    """A patch reads the rows it wrote for what narrows (``carry_narrowing``), not the whole list: after a
+    move, an add, a rotation and a smooth k, what it carries is what the patched program gives afresh."""
+    import dataclasses
+
+    from copper.gpu.device import device
+    from copper.gpu.scene_buffers import SceneBuffers
+    spheres = [copper.sphere(0.3, position=(float(i), 0.0, 0.0)) for i in range(400)]
+    scene = Scene(Group(children=spheres))
+    buffers = SceneBuffers(device(), cull=True, grid=True)
+    program = buffers.update(scene)
+    assert specialise.narrowing(program) == {"UNIONS": 1.0, "TRANSLATED": 1.0}
+    edits = [lambda: setattr(spheres[200], "position", (200.0, 0.1, 0.0)),
+             lambda: scene.add(copper.sphere(0.3, position=(100.0, 0.2, 0.0))),
+             lambda: setattr(spheres[10], "rotation", transform.axis_angle((0, 0, 1), 30.0)),
+             lambda: setattr(spheres[20], "k", 0.2)]
+    seen = []
+    for edit in edits:
+        edit()
+        program = buffers.update(scene)
+        assert buffers.last_update == "patched"
+        seen.append(specialise.narrowing(program))
+        assert seen[-1] == specialise.narrowing(dataclasses.replace(program))  # (made afresh)
+    assert seen[1] == {"UNIONS": 1.0, "TRANSLATED": 1.0} and seen[2] == {"UNIONS": 1.0, "TRANSLATED": 0.0}

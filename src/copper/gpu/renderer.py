@@ -425,7 +425,7 @@ class Renderer:
         return (self._twin_of(base) if state else None) or base
 
     def drawn_by(self) -> str:
-        """What draws the next frame: 'interp', 'kinds' or 'unrolled', with ' fused' where one pass does."""
+        """What draws the next frame: 'interp', 'narrow', 'kinds' or 'unrolled', with ' fused' where one pass does."""
         pipeline = self.drawing_pipeline()
         name = (self.specialiser.variant(pipeline) if self.specialiser is not None else None) or "interp"
         return name + (" fused" if self._is_fused(pipeline) else "")

@@ -134,6 +134,7 @@ class SceneBuffers:
         if typical is not None:
             program.__dict__["_typical_size"] = typical
         program.__dict__.update({k: old.__dict__[k] for k in specialise.KEPT if k in old.__dict__})
+        specialise.carry_narrowing(old, program, what.rows)
         # the slots of rewritten mesh instructions and profile solids (none where there were none and the
         # patch wrote none)
         grids = mesh_atlas.assign(program) if self.atlas.grids or _holds(program, what.rows, MESH_CODES) else []

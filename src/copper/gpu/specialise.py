@@ -220,13 +220,33 @@ def narrowing(program: Program) -> dict[str, float]:
     the generator knows: ``kinds_key``): UNIONS where every instruction is a primitive folded in by a hard
     union, none of them boxed or modified (the fold of a cell is then a minimum alone), and TRANSLATED
     where every primitive's map is a translation alone (p + t: no 3x3 map, no distance scale, never
-    boxed). The first rows are looked at first: most scenes that do not narrow show it there."""
-    head = 256
-    union, moved = _narrowing(program.data[:head]) if program.count else (False, False)
-    if (union or moved) and program.count > head:
-        rest = _narrowing(program.data[head:])
-        union, moved = union and rest[0], moved and rest[1]
-    return {"UNIONS": float(union), "TRANSLATED": float(moved)}
+    boxed). The first rows are looked at first: most scenes that do not narrow show it there. Kept on the
+    program (``carry_narrowing``: a patch reads only the rows it wrote)."""
+    found = program.__dict__.get("_narrowing")
+    if found is None:
+        head = 256
+        union, moved = _narrowing(program.data[:head]) if program.count else (False, False)
+        if (union or moved) and program.count > head:
+            rest = _narrowing(program.data[head:])
+            union, moved = union and rest[0], moved and rest[1]
+        found = program.__dict__["_narrowing"] = (union, moved)
+    return {"UNIONS": float(found[0]), "TRANSLATED": float(found[1])}
+
+
+def carry_narrowing(old: Program, new: Program, rows) -> None:
+    """``narrowing`` of ``new``, a patch of ``old`` that wrote only instructions ``rows`` (half-open ranges
+    of ``new``'s), from ``old``'s where that narrowed both ways: the rows written are read, not the whole
+    list (2.8 ms a patch at 100000 instructions on lavapipe). Where ``old``'s did not (a row that said no
+    may be gone), ``new``'s is made again when asked."""
+    found = old.__dict__.get("_narrowing")
+    if found != (True, True):
+        return
+    union = moved = True
+    for a, b in rows:
+        if b > a:
+            u, m = _narrowing(new.data[a:b])
+            union, moved = union and u, moved and m
+    new.__dict__["_narrowing"] = (union, moved)
 
 
 def kinds_key(program: Program) -> bytes | None:
