@@ -95,8 +95,7 @@ class Viewport:
         on screen and ``error`` set, so the GUI goes on drawing.
         """
         physical = tuple(max(1, int(v)) for v in self.canvas.get_physical_size())
-        view = (physical, scene.floor, tuple(scene.camera.field_values().values()),
-                tuple(scene.light.field_values().values()), tuple(scene.render.field_values().values()))
+        view = (physical, *self.view_key(scene))
         scale = self.render_scale(interacting, view == self._view_key)
         size = tuple(max(1, -(-v // scale)) for v in physical)
         if self.renderer.size != size and not frozen:
@@ -153,8 +152,12 @@ class Viewport:
     @staticmethod
     def still_key(scene: Scene, selected, size, scale) -> tuple:
         """What the image shows: while it stays equal, samples add up (any change starts again)."""
-        return (id(scene), scene.revision, frozenset(selected), size, scale, scene.floor,
-                tuple(scene.camera.field_values().values()), tuple(scene.light.field_values().values()),
+        return (id(scene), scene.revision, frozenset(selected), size, scale, *Viewport.view_key(scene))
+
+    @staticmethod
+    def view_key(scene: Scene) -> tuple:
+        """How the scene is seen: the floor, the camera, the light and the render settings."""
+        return (scene.floor, tuple(scene.camera.field_values().values()), tuple(scene.light.field_values().values()),
                 tuple(scene.render.field_values().values()))
 
     def frame_done(self, t0: float, rendered: bool, scale: int) -> None:

@@ -141,7 +141,7 @@ class SceneBuffers:
         profiles = profile_buffer.assign(program) if self._profiles or _holds(
             program, what.rows, PROFILE_CODES) else []
         self.last_grid = "patched" if what.words is not None else "built"
-        self.last_region = what.region if what.words is not None else None
+        self.last_region = what.region  # (None where the grid was built whole)
         shift = what.shift
         if (what.words is None or cells.words.nbytes > self.grid.size
                 or program.count * INST_FLOATS * 4 > self.insts.size
