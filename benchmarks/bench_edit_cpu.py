@@ -3,7 +3,8 @@ scene's own call (``Scene.add``, ``Scene.remove``, a field assignment) and ``Ren
 detection, the patch of the instructions and the grid, the uploads), each followed by a frame that is not
 timed here (at a small size, so that a software driver's frame stays short). The sequence is the bench's:
 a full build, then a move, an add and a delete, ``--reps`` times; then a drag of ``--drag`` frames with the
-object selected. Latency on a GPU is about these plus the frame there.
+object selected; then a sphere put above the scene's box and dragged on up (``drag out``: the bounds move
+every frame). Latency on a GPU is about these plus the frame there.
 
 Usage: python benchmarks/bench_edit_cpu.py [--n 10000,100000] [--scenes mixed] [--reps 5] [--size 160x90]
 Run it with another checkout's ``src`` on PYTHONPATH, alternately, to compare two versions: its lines are
@@ -37,7 +38,7 @@ def measure(kind: str, n: int, reps: int, drag: int, size) -> dict[str, dict[str
         sync(r.device)
 
     times: dict[str, dict[str, list[float]]] = {k: {"edit": [], "update": []}
-                                                for k in ("rebuild", "move", "add", "delete", "drag")}
+                                                for k in ("rebuild", "move", "add", "delete", "drag", "drag out")}
     how: dict[str, set] = {k: set() for k in times}
 
     def step(name, edit, selected=frozenset()):
@@ -68,6 +69,16 @@ def measure(kind: str, n: int, reps: int, drag: int, size) -> dict[str, dict[str
     for i in range(drag):
         step("drag", lambda i=i: setattr(target, "position", (start[0] + 0.05 * (i + 1), *start[1:])), selected)
     target.position = start
+    # a drag out of the scene: a sphere put above its box and dragged on up (the bounds move every frame)
+    top = r.scene.program.bounds[1]
+    ball = scene.add(Sphere(0.5, position=(float(scene.camera.target[0]), float(top[1]) + 1.0,
+                                           float(scene.camera.target[2]))))
+    r.update(scene)
+    frame()
+    for i in range(drag):
+        step("drag out", lambda i=i: setattr(ball, "position", (ball.position[0], ball.position[1] + 0.3,
+                                                                 ball.position[2])), frozenset({ball.id}))
+    scene.remove(ball)
     out = {}
     for name, parts in times.items():
         total = np.add(parts["edit"], parts["update"])

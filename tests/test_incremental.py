@@ -65,7 +65,13 @@ def _edit(rng, scene, selected: set, stretch: bool = False) -> str:
 
 def _check(buffers: SceneBuffers, scene, selected, device) -> None:
     full = encode(scene, frozenset(selected), flat=True)
-    cells = world_grid.build(full)
+    # (over the patched grid's cells, which may have grown past the bounds: test_a_grid_grows...)
+    cells = world_grid.build(full, frame=buffers.cells.frame)
+    if cells.plan is not None:  # its cells hold the bounds (to a float's rounding of a fresh layout's edge)
+        lo, hi = full.bounds
+        eps = 1e-6 * cells.cell
+        top = cells.origin + np.multiply(cells.dims, cells.cell)
+        assert (cells.origin <= lo + eps).all() and (top >= hi - eps).all()
     assert buffers.program.data.tobytes() == full.data.tobytes()
     assert buffers.program.unbounded == full.unbounded
     tree, fresh = buffers.program.tree, full.tree
@@ -141,6 +147,57 @@ def test_a_drag_in_a_large_scene_is_patched_bit_for_bit():
         buffers.update(scene, {node.id})
         assert buffers.last_update == "patched"
         _check(buffers, scene, {node.id}, device)
+
+
+def test_an_object_dragged_and_added_out_of_the_scene_grows_the_grid_without_building_it(monkeypatch):
+    """A sphere added above the scene's box and dragged further up, a step at a time, and another added
+    beyond its side: the grid grows by whole cells now and then (grid.regrid), is never built whole, and
+    is bit for bit a full build over the same cells; the frame drawn then is a fresh renderer's (whose
+    grid lies over the bounds alone) to within a level or two. Dragged far away, the grid is laid out
+    again (built whole) rather than grown over the empty space."""
+    (r,) = _renderers((False,))
+    scene = scenes.build("mixed", 600, True, PARTIAL_SIZE)
+    _drawn(r, scene)
+    buffers = r.scene
+    lo, hi = buffers.program.bounds
+    calls, drawing = [], [False]  # (what the renderer's updates call: not _check's builds)
+    for name in ("build", "regrid"):
+        real = getattr(world_grid, name)
+        monkeypatch.setattr(world_grid, name, lambda *a, _f=real, _n=name, **k: (
+            drawing[0] and calls.append(_n)) or _f(*a, **k))
+
+    def drawn(selected):
+        drawing[0] = True
+        out = _drawn(r, scene, selected)
+        drawing[0] = False
+        return out
+    dims0 = buffers.cells.dims
+    ball = scene.add(Sphere(0.5, position=(0.0, float(hi[1]) + 1.0, 0.0)))
+    for step in range(16):
+        if step:
+            ball.position = tuple(np.add(ball.position, (0.0, 0.35, 0.0)))
+        drawn({ball.id})
+        assert buffers.last_update == "patched"
+        _check(buffers, scene, {ball.id}, r.device)
+    scene.add(Sphere(0.5, position=(float(hi[0]) + 2.0, 0.0, 0.0)))  # (beyond x's top, ...
+    drawn({ball.id})
+    _check(buffers, scene, {ball.id}, r.device)
+    scene.add(Sphere(0.5, position=(0.0, 0.0, float(lo[2]) - 2.0)))  # ... below z's first cell)
+    got = drawn({ball.id})
+    _check(buffers, scene, {ball.id}, r.device)
+    assert "build" not in calls and 2 <= calls.count("regrid") <= 6, calls
+    assert all(np.greater(buffers.cells.dims, dims0)) and buffers.cells.origin[2] < lo[2]
+    (fresh,) = _renderers((False,))
+    want = _drawn(fresh, scene, {ball.id})
+    assert fresh.scene.cells.dims != buffers.cells.dims  # (laid out over the bounds alone)
+    diff = np.abs(got.color.astype(int) - want.color.astype(int)).max(axis=2)
+    # (the cells' field differs beyond the margin, so a grazing ray's steps may: a few pixels differ)
+    assert diff.max() < 64 and (diff > 2).mean() < 0.002, (diff.max(), (diff > 2).mean())
+    assert (got.ids != want.ids).mean() < 0.002
+    ball.position = (0.0, float(hi[1]) + 200.0, 0.0)
+    drawn({ball.id})
+    assert calls[-1] == "build"
+    _check(buffers, scene, {ball.id}, r.device)
 
 
 def test_adds_and_deletes_at_the_top_are_spliced_bit_for_bit(monkeypatch):

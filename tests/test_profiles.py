@@ -328,7 +328,7 @@ def test_edits_of_profiles_and_sizes_are_patched_as_a_full_build():
         full = encode(scene, flat=True)
         profiles = profile_buffer.assign(full)
         assert program.data.tobytes() == full.data.tobytes()
-        assert buffers.cells.words.tobytes() == world_grid.build(full).words.tobytes()
+        assert buffers.cells.words.tobytes() == world_grid.build(full, frame=buffers.cells.frame).words.tobytes()
         words = profile_buffer.words(profiles)
         assert bytes(device.queue.read_buffer(buffers.profiles, 0, words.nbytes)) == words.tobytes()
         assert bytes(device.queue.read_buffer(buffers.insts, 0, full.data.nbytes)) == full.data.tobytes()

@@ -1,6 +1,7 @@
 """The world grid of pruned instruction lists: what makes a step's cost follow what is near it.
 
-The scene's box is cut into cells (about CELLS_PER_PRIMITIVE a primitive). Each cell lists, in fold order,
+The scene's box is cut into cells (about CELLS_PER_PRIMITIVE a primitive; after edits that moved the bounds,
+a box of whole cells that holds them: ``reframe``, ``regrid``). Each cell lists, in fold order,
 the nodes (``Program.items`` of a ``flat`` encoding) whose box comes within ``margin + 1.25 k`` of the cell,
 as runs of instructions; a point folds only its cell's runs, and the result is capped by ``clear``, a lower
 bound of the distance to everything the cell leaves out. A group wider than a cell is opened: its PUSH and
@@ -65,6 +66,14 @@ class Grid:
     @property
     def cells(self) -> int:
         return self.dims[0] * self.dims[1] * self.dims[2]
+
+    @property
+    def frame(self) -> Frame | None:
+        """Where its cells lie, for ``build``'s ``frame`` (None: one cell lists everything)."""
+        return None if self.plan is None else (self.origin, self.cell, np.asarray(self.dims, np.int64))
+
+
+Frame = tuple  # (origin (3,), cell (3,), dims (3,)): where a grid's cells lie, Grid.frame
 
 
 @dataclass
@@ -198,14 +207,18 @@ def reach_cells(plan: Plan, lo: np.ndarray, hi: np.ndarray, k: np.ndarray) -> tu
     return corners[:len(lo)], corners[len(lo):]
 
 
-def plan(program: Program, exact_within: float = 0.0) -> Plan | None:
+def plan(program: Program, exact_within: float = 0.0, frame: Frame | None = None) -> Plan | None:
     """How ``program``'s items (a ``flat`` encoding) are listed, exact within at least ``exact_within``
-    world units of the surface; None where one cell lists them all."""
+    world units of the surface; None where one cell lists them all. ``frame``: the cells to list them in
+    (one that holds the bounds: see ``reframe``); by default ``layout``'s, over the bounds."""
     items = program.items
     if items is None or program.bounds is None or len(items) < 2:
         return None
-    lo, hi = (np.asarray(b, np.float64) for b in program.bounds)
-    dims, cell = layout(lo, hi, items.primitives)
+    if frame is None:
+        lo = np.asarray(program.bounds[0], np.float64)
+        dims, cell = layout(lo, np.asarray(program.bounds[1], np.float64), items.primitives)
+    else:
+        lo, cell, dims = frame
     margin = max(float(cell.max()), shadow_reach(program), exact_within)
     n = len(items)
     # A group wider than a cell is opened: its children are listed one by one, inside its PUSH and POP
@@ -230,14 +243,14 @@ def plan(program: Program, exact_within: float = 0.0) -> Plan | None:
     return out
 
 
-def build(program: Program, exact_within: float = 0.0) -> Grid:
+def build(program: Program, exact_within: float = 0.0, frame: Frame | None = None) -> Grid:
     """The pruned grid of ``program`` (encoded ``flat``), exact within at least ``shadow_reach(program)``
-    and ``exact_within`` world units of the surface.
+    and ``exact_within`` world units of the surface, over ``frame``'s cells (``plan``).
 
     It runs on every edit that copper.gpu.incremental cannot patch, so it is array operations over the
     (cell, item) pairs throughout: one sort to find the distinct shells of each depth, one to put all runs
     in order."""
-    p = plan(program, exact_within)
+    p = plan(program, exact_within, frame)
     if p is None:
         return whole(program.count)
     counts, runs = window_runs(program, p, np.zeros(3, np.int64), p.dims)
@@ -418,3 +431,111 @@ def assemble(plan: Plan, counts: np.ndarray, table: np.ndarray, clear: np.ndarra
     head[:, 2] = clear.view(np.uint32)
     words[4 * n_cells:] = table.ravel()
     return Grid(words, tuple(int(d) for d in plan.dims), plan.lo, plan.cell, plan.margin, plan)
+
+
+# An edit that moves the scene's bounds keeps the grid's cells while they still suit it: the bounds inside
+# the grid and its cells within GRID_SLACK of a fresh layout's in size. Where the bounds leave the grid,
+# it grows by whole cells (``regrid``) with GROW_BY of its width to spare on that side, so that a drag
+# out of the scene grows it now and then, never rebuilding it whole.
+GRID_SLACK = 2.0 ** (1 / 3)  # a cell's edge against a fresh layout's: at most 2x the cells' volume either way
+LOOSE = 4  # the grid's cells, at most this many times those that the bounds span, else laid out again
+GROW_BY = 1 / 8  # the cells added on a side the bounds left, as a share of the grid's cells along the axis
+
+
+def reframe(plan: Plan, lo: np.ndarray, hi: np.ndarray, primitives: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """Where ``plan``'s grid should lie for bounds ``lo .. hi`` holding ``primitives``: (how many cells
+    it grows by below the old first cell along each axis, the new dims), all zero and the old dims where
+    it stays as it is; None where its cells no longer suit (too coarse or too fine against ``layout``'s,
+    or far more than the bounds span, or more than MAX_CELLS and MAX_DIM allow grown): then the grid is
+    laid out again, built whole."""
+    lo, hi = np.asarray(lo, np.float64), np.asarray(hi, np.float64)
+    fresh_dims, fresh_cell = layout(lo, hi, primitives)
+    ratio = float(np.prod(plan.cell / fresh_cell)) ** (1 / 3)
+    if not 1 / GRID_SLACK <= ratio <= GRID_SLACK:
+        return None
+    dims = np.asarray(plan.dims, np.int64)
+    top = plan.lo + dims * plan.cell
+    # the cells the bounds leave by, below and above (0 inside, or out by no more than a float's rounding
+    # of a fresh layout's edge, lo + dims * (extent / dims))
+    eps = 1e-6 * plan.cell
+    below = np.where(lo < plan.lo - eps, np.ceil((plan.lo - lo) / plan.cell), 0).astype(np.int64)
+    above = np.where(hi > top + eps, np.ceil((hi - top) / plan.cell), 0).astype(np.int64)
+    spare = np.maximum(2, (dims * GROW_BY).astype(np.int64))
+    below, above = np.where(below > 0, below + spare, 0), np.where(above > 0, above + spare, 0)
+    new_dims = dims + below + above
+    spanned = np.prod(np.maximum(np.ceil((hi - lo) / plan.cell), 1))
+    if (float(np.prod(new_dims)) > max(LOOSE * spanned, 64) or float(np.prod(new_dims)) > 2 * MAX_CELLS
+            or (new_dims > MAX_DIM).any()):
+        return None
+    return below, new_dims
+
+
+def regrid(program: Program, cells: Grid, below: np.ndarray, dims: np.ndarray, relist: np.ndarray) -> Grid:
+    """``cells`` grown by whole cells (``reframe``: ``below`` cells before its first along each axis,
+    ``dims`` in all), bit for bit ``build(program, frame=...)`` over the new cells: each old cell keeps its
+    runs (what a cell lists depends only on what reaches it), the new cells are listed, and so are the
+    cells that items ``relist`` reached as the old plan recorded them and reach now (an edited item's
+    old place, clipped to the old grid, where its lists are out of date). ``cells.plan`` moves to the new
+    cells; the clear distances are computed again."""
+    old = cells.plan
+    old_dims = np.asarray(old.dims, np.int64)
+    dims = np.asarray(dims, np.int64)
+    below = np.asarray(below, np.int64)
+    items = program.items
+    p = Plan(old.lo - below * old.cell, old.cell, dims, old.margin, old.leaf, old.listed, old.active, old.depth,
+             old.first + below, old.last + below)
+    relist = np.asarray(relist, np.int64)
+    was = relist[old.listed[relist]] if len(relist) else relist
+    boxes = [(p.first[was], p.last[was])] if len(was) else []  # (their recorded places, in the new cells)
+    rows = np.flatnonzero(p.listed)
+    p.first[rows], p.last[rows] = reach(items, rows, p)  # (those clipped to the old grid reach further)
+    if len(relist):
+        now = relist[p.listed[relist]]
+        if len(now):
+            boxes.append((p.first[now], p.last[now]))
+    n_old, n_cells = int(np.prod(old_dims)), int(np.prod(dims))
+    head = cells.words[:4 * n_old].reshape(n_old, 4)
+    parts = [cells.words[4 * n_old:].reshape(-1, 2)]
+    counts = np.zeros(n_cells, np.int64)
+    src = np.zeros(n_cells, np.int64)  # where each cell's runs begin in the parts, one after another
+    kept = _cell_index(dims, below, old_dims)
+    counts[kept], src[kept] = head[:, 1], head[:, 0]
+    windows = _new_slabs(below, old_dims, dims)
+    if boxes:
+        f = np.concatenate([b[0] for b in boxes])
+        la = np.concatenate([b[1] for b in boxes])
+        windows.append((f.min(axis=0), la.max(axis=0) - f.min(axis=0) + 1))
+    base = len(parts[0])
+    for w0, wdims in windows:
+        c, table = window_runs(program, p, w0, wdims)
+        at = _cell_index(dims, w0, wdims)
+        counts[at], src[at] = c, base + _exclusive_sum(c)
+        parts.append(table)
+        base += len(table)
+    runs = np.concatenate(parts)
+    total = int(counts.sum())
+    gather = np.repeat(src - _exclusive_sum(counts), counts) + np.arange(total)
+    return assemble(p, counts, runs[gather], clearance(p, counts > 0))
+
+
+def _cell_index(dims: np.ndarray, w0: np.ndarray, wdims: np.ndarray) -> np.ndarray:
+    """The grid's indices (z fastest) of the box of cells ``w0 .. w0 + wdims - 1``, in the box's order."""
+    x, y, z = (np.arange(int(a), int(a) + int(n)) for a, n in zip(w0, wdims))
+    return ((x[:, None, None] * dims[1] + y[None, :, None]) * dims[2] + z[None, None, :]).ravel()
+
+
+def _new_slabs(below: np.ndarray, old_dims: np.ndarray, dims: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The boxes of cells (first, dims) that cover a grown grid's cells outside the old ones (those at
+    ``below .. below + old_dims - 1``): the slabs before and after them along x, then, between those, along
+    y, then along z."""
+    out = []
+    lo, hi = np.zeros(3, np.int64), dims.copy()  # the part of the grid still to cover: a box
+    for axis in range(3):
+        a, b = below[axis], below[axis] + old_dims[axis]
+        for s0, s1 in ((lo[axis], a), (b, hi[axis])):
+            if s1 > s0:
+                w0, w1 = lo.copy(), hi.copy()
+                w0[axis], w1[axis] = s0, s1
+                out.append((w0, w1 - w0))
+        lo[axis], hi[axis] = a, b
+    return out

@@ -17,9 +17,15 @@ primitive shown or hidden there: at most MAX_SPLICE of them in one place of the 
 tree's arrays, the instructions and the items take the new rows and shift the rest (a PUSH's jump with
 it), the root's box is folded again, and the grid's runs shift by the count too, but for the cells that
 the primitives reach or where the instructions on either side of the place meet (their runs join or
-part), which are listed again. Where the edit moves the scene's bounds or changes the grid's cells along
-an axis (their number follows the primitives' count, up to grid.MAX_CELLS), the grid is built whole from
-the spliced encoding.
+part), which are listed again.
+
+Where an edit moves the scene's bounds, the grid keeps its cells while they hold the bounds and suit
+them (``grid.reframe``); where the bounds leave them (an object dragged or added out of the scene), the
+grid grows by whole cells (``grid.regrid``: the old cells keep their runs), with room to spare on that
+side, and is uploaded whole. Only where its cells no longer suit (the bounds or the primitives' count
+changed their ideal size by more than ``grid.GRID_SLACK``, or the bounds shrank far inside) is it laid
+out again and built whole. So the grid a patch leaves is bit for bit a full build over the same cells
+(``grid.build``'s ``frame``), which a fresh build over the bounds alone may lay out differently.
 
 What it costs
 -------------
@@ -39,8 +45,8 @@ node's visibility below the root, an intersection put in or taken out at the top
 does not know (the modifiers), an edit of a node with modifiers or inside one (its box and its record
 follow from all of it) or a splice in a scene that holds one (its POP's jump would move), an edit of the
 root's transform, a group or its op changing whether it emits instructions, the scene's bounds moving
-(the grid's cells follow them), or a group's box crossing the size of a cell (it is then opened or
-closed in the grid).
+so that the grid's cells no longer suit them (above), or a group's box crossing the size of a cell (it is
+then opened or closed in the grid).
 """
 
 from __future__ import annotations
@@ -197,11 +203,14 @@ def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, se
     ranges = _ranges(rows)
     if not use_grid:
         return program, cells, Patch(ranges, [])
-    if not _same_bounds(bounds_before, program.bounds) or cells.plan is None:
+    frame = _frame(cells.plan, program, bounds_before)
+    if frame is None:
         return program, world_grid.build(program, exact_within), Patch(ranges, None)
     done = _patch_grid(program, cells, touched, old_op)
     if done is None:
         return program, world_grid.build(program, exact_within), Patch(ranges, None)
+    if frame is not KEEP:  # the bounds left the grid: it grows (and is uploaded whole)
+        return program, world_grid.regrid(program, cells, *frame, touched), Patch(ranges, None)
     # an intersection is listed with its parent: it changes the field within its parent's box (whose old
     # box, if it changed, is among the touched); at the top, everywhere
     inter = world_grid.INTERSECT
@@ -345,7 +354,7 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     if r:
         j -= r
         s0 -= r
-    count_before, bounds_before = program.count, program.bounds
+    count_before = program.count
 
     # the tree: new rows at ``at``, every index past the removed ones moved by delta
     fresh = np.arange(at, at + n_new)
@@ -420,10 +429,8 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     # the grid: rebuilt where its layout moves; else its runs shift, and the cells near the place are
     # listed again
     plan = cells.plan
-    if plan is None or not _same_bounds(bounds_before, program.bounds):
-        return world_grid.build(program, exact_within), Patch(splice.rows, None, splice.spliced), rest
-    dims, cell = world_grid.layout(*(np.asarray(v, np.float64) for v in program.bounds), items.primitives)
-    if not (np.array_equal(dims, plan.dims) and np.array_equal(cell, plan.cell)):
+    frame = _frame(plan, program, None)
+    if frame is None:
         return world_grid.build(program, exact_within), Patch(splice.rows, None, splice.spliced), rest
     n_cells = int(np.prod(plan.dims))
     table_at = 4 * n_cells
@@ -472,6 +479,9 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
         w0, w1 = corners.min(axis=0), corners.max(axis=0)
         counts, runs = world_grid.window_runs(program, plan, w0, w1 - w0 + 1)
         more, shift, cleared = _splice(cells, w0, w1 - w0 + 1, counts, runs)
+    if frame is not KEEP:  # the bounds left the grid: it grows (and is uploaded whole)
+        return world_grid.regrid(program, cells, *frame, listed), Patch(splice.rows, None, splice.spliced), rest
+    if near:
         if words and shift is not None:  # (the runs moved above changed in the tail: it is uploaded)
             more, shift = more + shift.ranges(), None
         return cells, Patch(splice.rows, words + more, splice.spliced, shift, _region(plan, *boxes, cleared)), rest
@@ -760,10 +770,23 @@ def _ranges(rows: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(begin.tolist(), end.tolist()))
 
 
-def _same_bounds(a, b) -> bool:
-    if a is None or b is None:
-        return a is None and b is None
-    return bool(np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]))
+KEEP = "keep"  # _frame: the grid's cells stay as they are
+
+
+def _frame(plan: world_grid.Plan | None, program: Program, bounds_before):
+    """Where the grid lies after an edit that left ``program.bounds`` (they were ``bounds_before``; None:
+    unknown, the primitives' count may have changed): KEEP, a growth for ``grid.regrid`` (grid.reframe),
+    or None to build it whole."""
+    bounds = program.bounds
+    if plan is None or bounds is None:
+        return None
+    if bounds_before is not None and np.array_equal(bounds_before[0], bounds[0]) and np.array_equal(
+            bounds_before[1], bounds[1]):
+        return KEEP
+    frame = world_grid.reframe(plan, bounds[0], bounds[1], program.items.primitives)
+    if frame is None:
+        return None
+    return KEEP if not frame[0].any() and np.array_equal(frame[1], plan.dims) else frame
 
 
 def _patch_grid(program: Program, cells: world_grid.Grid, touched: np.ndarray, old_op
