@@ -20,7 +20,8 @@ from copper.gpu.renderer import Renderer
 SIZE = (64, 36)
 ROW_KEYS = {"scene", "n", "floor", "shadows", "mode", "size", "frames", "timing", "median_ms", "p95_ms",
             "wall_median_ms", "fps", "build_s", "edit_move_ms", "edit_add_ms", "edit_delete_ms", "rebuild_ms",
-            "edit_partial", "drag_ms", "drag_max_ms", "still_ms", "orbit_ms", "evals_per_px", "pipeline", "skipped"}
+            "edit_partial", "drag_ms", "drag_max_ms", "drag_out_ms", "drag_out_max_ms", "still_ms", "orbit_ms",
+            "evals_per_px", "pipeline", "skipped"}
 
 
 @pytest.fixture(scope="module")
@@ -129,7 +130,7 @@ def test_run_rows_carry_the_fields_and_positive_numbers():
     copper = [r for r in done if r["mode"] == "copper"]
     assert all(r[k] > 0 for r in copper for k in ("edit_move_ms", "edit_add_ms", "edit_delete_ms", "rebuild_ms",
                                                       "drag_ms", "still_ms", "orbit_ms"))
-    assert all(r["drag_max_ms"] >= r["drag_ms"] for r in copper)
+    assert all(r["drag_max_ms"] >= r["drag_ms"] > 0 and r["drag_out_max_ms"] >= r["drag_out_ms"] > 0 for r in copper)
     # the move of the middle sphere keeps the scene's box and the view: its frame is partial
     assert all(1 / 3 <= r["edit_partial"] <= 1 for r in copper)
     # settled: a specialised pipeline draws the timed frames (at least the kinds one: spheres only)

@@ -265,6 +265,8 @@ def cmd_bench(args) -> int:
     if not args.no_edits and "copper" in config.modes:
         print("move/add/del ms: copper mode, from the edit of the scene through update and render to the "
               "finished frame; partial: the share of those frames drawn partially (only what the edit changed)")
+        print("drag ms/max: the middle object moved every frame, selected, the camera still (median, slowest "
+              "frame); out ms/max: the same for a sphere dragged up out of the scene's box")
         print("still/orbit ms: copper mode, update and render to the finished frame with the camera still, and "
               "turning every frame (interleaved)")
     print("evals/px: copper and brute modes, primitives evaluated per pixel in one frame (march, normal, "

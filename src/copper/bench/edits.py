@@ -82,6 +82,28 @@ def drag_latency(renderer: Renderer, scene: Scene, frames: int = 30, step: float
     return {"drag": float(np.median(times)) * 1e3, "drag_max": float(np.max(times)) * 1e3}
 
 
+def drag_out_latency(renderer: Renderer, scene: Scene, frames: int = 10, step: float = 0.3) -> dict[str, float]:
+    """Milliseconds a frame of a drag out of the scene takes: a sphere put just above the scene's box and
+    dragged on up by ``step`` a frame, selected, the camera still (so the scene's bounds move every
+    frame, which a grid laid out over them alone would have to follow). The median (``drag_out``) and the
+    slowest (``drag_out_max``) frame; the sphere is taken out again."""
+    _frame(renderer, scene)
+    lo, hi = renderer.scene.program.bounds if renderer.scene.program.bounds is not None else ((0, 0, 0), (0, 0, 0))
+    x, z = (float(lo[i] + hi[i]) / 2 for i in (0, 2))
+    ball = scene.add(Sphere(0.5, position=(x, float(hi[1]) + 1.0, z)))
+    selected = frozenset({ball.id})
+    _frame(renderer, scene, selected)
+    times = []
+    for _ in range(frames):
+        t0 = time.perf_counter()
+        ball.position = (x, ball.position[1] + step, z)
+        _frame(renderer, scene, selected)
+        times.append(time.perf_counter() - t0)
+    scene.remove(ball)
+    _frame(renderer, scene)
+    return {"drag_out": float(np.median(times)) * 1e3, "drag_out_max": float(np.max(times)) * 1e3}
+
+
 def orbit_latency(renderer: Renderer, scene: Scene, frames: int = 10, degrees: float = 2.0) -> dict[str, float]:
     """Median milliseconds of a frame whose camera turns by ``degrees`` of yaw (``orbit``) and of one whose
     camera stays (``still``), each from ``renderer.update`` to the finished frame, the two interleaved so

@@ -10,10 +10,11 @@ COLUMNS = (("scene", 9, "{}"), ("n", 6, "{}"), ("floor", 5, "{}"), ("shadow", 6,
            ("fps", 8, "{:.1f}"), ("build s", 8, "{:.3f}"),
            ("move ms", 8, "{:.1f}"), ("add ms", 8, "{:.1f}"), ("del ms", 8, "{:.1f}"),
            ("rebuild", 8, "{:.1f}"), ("partial", 7, "{:.2f}"), ("drag ms", 8, "{:.1f}"), ("drag max", 8, "{:.1f}"),
+           ("out ms", 8, "{:.1f}"), ("out max", 8, "{:.1f}"),
            ("still ms", 9, "{:.2f}"), ("orbit ms", 9, "{:.2f}"), ("evals/px", 9, "{:.0f}"), ("drawn by", 8, "{}"))
 _KEYS = ("scene", "n", "floor", "shadows", "mode", "median_ms", "p95_ms", "clock", "wall_median_ms", "fps", "build_s",
          "edit_move_ms", "edit_add_ms", "edit_delete_ms", "rebuild_ms", "edit_partial", "drag_ms", "drag_max_ms",
-         "still_ms",
+         "drag_out_ms", "drag_out_max_ms", "still_ms",
          "orbit_ms", "evals_per_px", "pipeline")
 
 

@@ -9,7 +9,7 @@ from ..gpu.device import describe
 from ..gpu.device import device as default_device
 from ..gpu.renderer import Renderer
 from . import scenes
-from .edits import drag_latency, edit_latency, orbit_latency
+from .edits import drag_latency, drag_out_latency, edit_latency, orbit_latency
 from .modes import MODES, SEED_MODES, CopperMode, make
 from .timing import has_timestamps, time_frames
 
@@ -86,6 +86,7 @@ def run(config: Config, device=None, progress: Callable[[str], None] | None = No
                                "median_ms": None, "p95_ms": None, "wall_median_ms": None, "fps": None, "build_s": None,
                                "edit_move_ms": None, "edit_add_ms": None, "edit_delete_ms": None,
                                "rebuild_ms": None, "edit_partial": None, "drag_ms": None, "drag_max_ms": None,
+                               "drag_out_ms": None, "drag_out_max_ms": None,
                                "still_ms": None, "orbit_ms": None,
                                "evals_per_px": None, "pipeline": None, "skipped": None}
                         if name in SEED_MODES and n > config.seed_max_n:
@@ -112,6 +113,8 @@ def run(config: Config, device=None, progress: Callable[[str], None] | None = No
                             row["edit_partial"] = e["partial"]
                             d = drag_latency(mode.renderer, scene, frames=max(5, min(config.frames, 30)))
                             row["drag_ms"], row["drag_max_ms"] = d["drag"], d["drag_max"]
+                            d = drag_out_latency(mode.renderer, scene, frames=max(5, min(config.frames, 10)))
+                            row["drag_out_ms"], row["drag_out_max_ms"] = d["drag_out"], d["drag_out_max"]
                             o = orbit_latency(mode.renderer, scene, frames=max(2, min(config.frames, 20)))
                             row["still_ms"], row["orbit_ms"] = o["still"], o["orbit"]
                         if config.count and isinstance(mode, CopperMode):
