@@ -439,7 +439,7 @@ def assemble(plan: Plan, counts: np.ndarray, table: np.ndarray, clear: np.ndarra
 # out of the scene grows it now and then, never rebuilding it whole.
 GRID_SLACK = 2.0 ** (1 / 3)  # a cell's edge against a fresh layout's: at most 2x the cells' volume either way
 LOOSE = 4  # the grid's cells, at most this many times those that the bounds span, else laid out again
-GROW_BY = 1 / 8  # the cells added on a side the bounds left, as a share of the grid's cells along the axis
+GROW_BY = 1 / 4  # the cells added on a side the bounds left, as a share of the grid's cells along the axis
 
 
 def reframe(plan: Plan, lo: np.ndarray, hi: np.ndarray, primitives: int) -> tuple[np.ndarray, np.ndarray] | None:
@@ -470,13 +470,15 @@ def reframe(plan: Plan, lo: np.ndarray, hi: np.ndarray, primitives: int) -> tupl
     return below, new_dims
 
 
-def regrid(program: Program, cells: Grid, below: np.ndarray, dims: np.ndarray, relist: np.ndarray) -> Grid:
+def regrid(program: Program, cells: Grid, below: np.ndarray, dims: np.ndarray, relist: np.ndarray,
+           alloc=None) -> Grid:
     """``cells`` grown by whole cells (``reframe``: ``below`` cells before its first along each axis,
     ``dims`` in all), bit for bit ``build(program, frame=...)`` over the new cells: each old cell keeps its
     runs (what a cell lists depends only on what reaches it), the new cells are listed, and so are the
     cells that items ``relist`` reached as the old plan recorded them and reach now (an edited item's
     old place, clipped to the old grid, where its lists are out of date). ``cells.plan`` moves to the new
-    cells; the clear distances are computed again."""
+    cells; the clear distances are computed again. ``alloc(n)``: the words' array of n uint32 (one with
+    room to grow, for the patches to come)."""
     old = cells.plan
     old_dims = np.asarray(old.dims, np.int64)
     dims = np.asarray(dims, np.int64)
@@ -512,10 +514,29 @@ def regrid(program: Program, cells: Grid, below: np.ndarray, dims: np.ndarray, r
         counts[at], src[at] = c, base + _exclusive_sum(c)
         parts.append(table)
         base += len(table)
-    runs = np.concatenate(parts)
-    total = int(counts.sum())
-    gather = np.repeat(src - _exclusive_sum(counts), counts) + np.arange(total)
-    return assemble(p, counts, runs[gather], clearance(p, counts > 0))
+    # the runs in the new cells' order: consecutive cells whose runs lie one after another in one part are
+    # one slice (an old z-row or x-slab, a window's cells), copied once into the words
+    starts = np.concatenate([[0], np.cumsum([len(t) for t in parts])])
+    listed = np.flatnonzero(counts)
+    a, b = src[listed], src[listed] + counts[listed]
+    cut = np.ones(len(listed), bool)
+    cut[1:] = (a[1:] != b[:-1]) | (np.searchsorted(starts, a[1:], side="right") != np.searchsorted(
+        starts, a[:-1], side="right"))
+    heads = np.flatnonzero(cut)
+    seg_a, seg_b = a[heads], np.append(b[heads[1:] - 1], b[-1]) if len(heads) else heads
+    n_runs = int(counts.sum())
+    words = (alloc or (lambda n: np.empty(n, np.uint32)))(4 * n_cells + 2 * n_runs)
+    head = words[:4 * n_cells].reshape(n_cells, 4)
+    head[:, 0], head[:, 1] = _exclusive_sum(counts), counts
+    head[:, 2] = clearance(p, counts > 0).view(np.uint32)
+    head[:, 3] = 0
+    table = words[4 * n_cells:].reshape(-1, 2)
+    at = 0
+    part_of = np.searchsorted(starts, seg_a, side="right") - 1
+    for i, j, k in zip(seg_a.tolist(), seg_b.tolist(), part_of.tolist()):
+        table[at:at + j - i] = parts[k][i - starts[k]:j - starts[k]]
+        at += j - i
+    return Grid(words, tuple(int(d) for d in dims), p.lo, p.cell, p.margin, p)
 
 
 def _cell_index(dims: np.ndarray, w0: np.ndarray, wdims: np.ndarray) -> np.ndarray:

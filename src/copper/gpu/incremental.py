@@ -210,7 +210,7 @@ def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, se
     if done is None:
         return program, world_grid.build(program, exact_within), Patch(ranges, None)
     if frame is not KEEP:  # the bounds left the grid: it grows (and is uploaded whole)
-        return program, world_grid.regrid(program, cells, *frame, touched), Patch(ranges, None)
+        return program, world_grid.regrid(program, cells, *frame, touched, _roomy), Patch(ranges, None)
     # an intersection is listed with its parent: it changes the field within its parent's box (whose old
     # box, if it changed, is among the touched); at the top, everywhere
     inter = world_grid.INTERSECT
@@ -480,7 +480,8 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
         counts, runs = world_grid.window_runs(program, plan, w0, w1 - w0 + 1)
         more, shift, cleared = _splice(cells, w0, w1 - w0 + 1, counts, runs)
     if frame is not KEEP:  # the bounds left the grid: it grows (and is uploaded whole)
-        return world_grid.regrid(program, cells, *frame, listed), Patch(splice.rows, None, splice.spliced), rest
+        grown = world_grid.regrid(program, cells, *frame, listed, _roomy)
+        return grown, Patch(splice.rows, None, splice.spliced), rest
     if near:
         if words and shift is not None:  # (the runs moved above changed in the tail: it is uploaded)
             more, shift = more + shift.ranges(), None
@@ -625,13 +626,16 @@ def _fold_one(tree, g: int, c: int, before: dict[int, tuple]) -> bool:
     if used1 and c < first_used:
         return False
     at_lo, at_hi = at_lo.copy(), at_hi.copy()  # how many used children lie on each face of the hull
+    lo1, hi1 = tree.lo[c], tree.hi[c]
     if used0:
         at_lo -= lo0 == glo
         at_hi -= hi0 == ghi
-        if (at_lo < 1).any() or (at_hi < 1).any() or 0.0 < grow <= k0 + 0.0:
-            return False  # it alone bounded the hull there, or it may have set the growth
+        if 0.0 < grow <= k0 + 0.0:
+            return False  # it may have set the growth
+        # where it alone bounded the hull, its new box must reach as far (a drag out of the scene's box)
+        if ((at_lo < 1) & ~(used1 & (lo1 <= glo))).any() or ((at_hi < 1) & ~(used1 & (hi1 >= ghi))).any():
+            return False
     if used1:
-        lo1, hi1 = tree.lo[c], tree.hi[c]
         at_lo = np.where(lo1 < glo, 1, at_lo + (lo1 == glo))
         at_hi = np.where(hi1 > ghi, 1, at_hi + (hi1 == ghi))
         glo, ghi = np.minimum(glo, lo1), np.maximum(ghi, hi1)
@@ -927,6 +931,11 @@ def _room(array: np.ndarray, length: int) -> np.ndarray:
     grown[:len(array)] = array
     _ROOMY[grown.ctypes.data] = grown
     return grown[:length]
+
+
+def _roomy(length: int) -> np.ndarray:
+    """A uint32 array of ``length`` in a buffer with room (_room), contents undefined."""
+    return _room(np.zeros(0, np.uint32), length)
 
 
 def _move(words: np.ndarray, src: int, dst: int, count: int) -> None:

@@ -143,8 +143,9 @@ class SceneBuffers:
         self.last_grid = "patched" if what.words is not None else "built"
         self.last_region = what.region  # (None where the grid was built whole)
         shift = what.shift
-        if (what.words is None or cells.words.nbytes > self.grid.size
-                or program.count * INST_FLOATS * 4 > self.insts.size
+        # (a grid built or grown whole is uploaded whole; the instructions and materials still by rows)
+        grid_whole = what.words is None or cells.words.nbytes > self.grid.size
+        if (program.count * INST_FLOATS * 4 > self.insts.size
                 or program.count * MATERIAL.nbytes > self.materials.size
                 or [id(g) for g in grids] != [id(g) for g in self.atlas.grids]):
             self._upload(program, cells, grids, profiles)
@@ -168,14 +169,19 @@ class SceneBuffers:
                 fresh = None
                 queue.write_buffer(self.insts, a * INST_FLOATS * 4, program.data[a:b])
                 queue.write_buffer(self.materials, a * MATERIAL.nbytes, self._materials[a:b])
-        if shift is not None:  # the old grid's tail moved first; the ranges then hold what else changed
-            self._shift_tail(shift)
-        self.uploaded = 0
-        for a, b in what.words:
-            if min(b, len(cells.words)) > a:
-                queue.write_buffer(self.grid, a * 4, cells.words[a:b])
-                self.uploaded += 4 * (min(b, len(cells.words)) - a)
-        if program.count != count:  # (a splice: the header's count)
+        if grid_whole:
+            self.grid = self._reserve(self.grid, cells.words.nbytes, wgpu.BufferUsage.STORAGE)
+            queue.write_buffer(self.grid, 0, cells.words)
+            self.uploaded = cells.words.nbytes
+        else:
+            if shift is not None:  # the old grid's tail moved first; the ranges then hold what else changed
+                self._shift_tail(shift)
+            self.uploaded = 0
+            for a, b in what.words:
+                if min(b, len(cells.words)) > a:
+                    queue.write_buffer(self.grid, a * 4, cells.words[a:b])
+                    self.uploaded += 4 * (min(b, len(cells.words)) - a)
+        if program.count != count or grid_whole:  # (a splice: the header's count; a new grid: its cells)
             self._write_info(program, cells)
         self.program, self.cells = program, cells
         return True
