@@ -6,7 +6,7 @@
 #   git archive meshtex-buffer src benchmarks > .gpu/buffer.tar   (the mesh grid in a buffer: measuring only)
 # then on the GPU machine, in three commands (each under the 10-minute limit):
 #   source .gpu/env.sh; bash benchmarks/gpu_session.sh a      (then b, then c; d: see its comment)
-# Parts e and f are the fourth session's (partial frames): pack head.tar from main as it lands and
+# Part g is the fifth session's (e and f in one command). Parts e and f are the fourth session's (partial frames): pack head.tar from main as it lands and
 #   git archive 6334da1 src benchmarks > .gpu/start.tar    (the fourth session's start)
 set -u
 PART=${1:-a}
@@ -26,6 +26,17 @@ if [ $PART = e ]; then
   K="$B --frames ${F:-30} --scenes row,mixed,clustered --n 1000,10000 --floor on --modes copper"
   at head 150 scale-10k $K --json $O/scale-10k.json; at start 150 scale-10k-start $K --json $O/scale-10k-start.json
   at head 150 scale-10k-2 $K; at start 150 scale-10k-start-2 $K
+elif [ $PART = g ]; then
+  # the fifth session's one command (e and f cut to fit 10 minutes): 14's rows at 1000 and 10000, now and at
+  # the fourth session's start, twice; mixed and clustered 100000 now (with the drag out of the scene);
+  # the CPU side at 100000; 18's row against seed-compute and the narrowed pipeline against the kinds one
+  K="$B --frames ${F:-30} --scenes row,mixed,clustered --n 1000,10000 --floor on --modes copper"
+  at head 150 scale-10k $K --json $O/scale-10k.json; at start 150 scale-10k-start $K --json $O/scale-10k-start.json
+  at head 150 scale-10k-2 $K; at start 150 scale-10k-start-2 $K
+  at head 150 mc-100k $B --frames ${F:-20} --scenes mixed,clustered --n ${N:-100000} --floor on --modes copper --json $O/mc-100k.json
+  at head 80 cpu python3 benchmarks/bench_edit_cpu.py --n ${N:-100000} --reps 3 --drag 10
+  at head 80 spec-row $B --frames ${F:-30} --scenes row --n 1,5,20,50,200 --floor off,on --modes copper,seed-compute --seed-max-n 200 --no-edits --json $O/spec-row.json
+  at head 80 narrow python3 benchmarks/fixed_cost.py --sizes $S --cases row:1:off,row:20:off,row:50:off,row:20:on --modes copper,copper:generic,seed-compute --rounds 3 --frames ${F:-30}
 elif [ $PART = f ]; then
   # 14: 100000 objects, now and at the session's start; then the CPU side alone on this host
   at head 150 mixed-100k $B --frames ${F:-20} --scenes mixed --n ${N:-100000} --floor on --modes copper --json $O/mixed-100k.json
