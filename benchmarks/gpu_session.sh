@@ -37,6 +37,11 @@ elif [ $PART = g ]; then
   at head 80 cpu python3 benchmarks/bench_edit_cpu.py --n ${N:-100000} --reps 3 --drag 10
   at head 80 spec-row $B --frames ${F:-30} --scenes row --n 1,5,20,50,200 --floor off,on --modes copper,seed-compute --seed-max-n 200 --no-edits --json $O/spec-row.json
   at head 80 narrow python3 benchmarks/fixed_cost.py --sizes $S --cases row:1:off,row:20:off,row:50:off,row:20:on --modes copper,copper:generic,seed-compute --rounds 3 --frames ${F:-30}
+elif [ $PART = h ]; then
+  # small scenes' grid at least grid.MIN_CELLS cells (head) against 16 a primitive (base: a2d2ef3), twice
+  K="$B --frames ${F:-50} --scenes row --n 1,5,20,50,200 --floor off,on --modes copper --no-edits"
+  M="$B --frames ${F:-50} --scenes mixed,clustered --n 200,1000 --floor on --modes copper --no-edits"
+  for i in 1 2; do for w in head base; do at $w 60 row-$w-$i $K; at $w 60 mc-$w-$i $M; done; done
 elif [ $PART = f ]; then
   # 14: 100000 objects, now and at the session's start; then the CPU side alone on this host
   at head 150 mixed-100k $B --frames ${F:-20} --scenes mixed --n ${N:-100000} --floor on --modes copper --json $O/mixed-100k.json

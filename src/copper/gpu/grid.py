@@ -46,6 +46,11 @@ CELLS_PER_PRIMITIVE = 16  # the grid's budget of cells for each primitive ...
 # At 1 << 18, mixed 100000 folded 599 primitives a pixel (2.6 cells a primitive); at 1 << 20, 252 (1 << 21:
 # 225, for twice the memory and a slower add, whose upload runs from the first changed cell on)
 MAX_CELLS = 1 << 20
+# Small scenes get at least MIN_CELLS cells (1 MB of headers), but none finer than FINEST times the
+# margin's least reach (finer cells list no fewer: a cell lists what comes within the margin of it). On an
+# H200 at 1920x1080, mixed 1000 (64 cells a primitive against 16) drew in 4.14 ms against 4.79.
+MIN_CELLS = 1 << 16
+FINEST = 0.5
 MAX_DIM = 4096
 SMOOTH_REACH = 1.25  # a smooth op of radius k reaches k beyond its box, and lowers the value by k / 4
 INTERSECT = OP_CODES["intersect"]
@@ -99,12 +104,13 @@ def whole(count: int) -> Grid:
     return Grid(words, (1, 1, 1), np.zeros(3), np.ones(3))
 
 
-def layout(lo: np.ndarray, hi: np.ndarray, primitives: int) -> tuple[np.ndarray, np.ndarray]:
+def layout(lo: np.ndarray, hi: np.ndarray, primitives: int, reach: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Cells along each axis and the edges of a cell for a grid over ``lo..hi``: near-cubic cells, about
-    CELLS_PER_PRIMITIVE of them a primitive, at most MAX_CELLS."""
+    CELLS_PER_PRIMITIVE of them a primitive, at least MIN_CELLS and at most MAX_CELLS, with edges no
+    shorter than FINEST times ``reach`` (the least margin: ``shadow_reach``, or what the caller asks)."""
     extent = np.maximum(hi - lo, 1e-3)
-    budget = min(MAX_CELLS, CELLS_PER_PRIMITIVE * max(primitives, 1))
-    side = (np.prod(extent) / budget) ** (1 / 3)
+    budget = min(MAX_CELLS, max(MIN_CELLS, CELLS_PER_PRIMITIVE * max(primitives, 1)))
+    side = max((np.prod(extent) / budget) ** (1 / 3), FINEST * reach)
     dims = np.clip(np.ceil(extent / side), 1, MAX_DIM).astype(np.int64)
     return dims, extent / dims
 
@@ -216,7 +222,8 @@ def plan(program: Program, exact_within: float = 0.0, frame: Frame | None = None
         return None
     if frame is None:
         lo = np.asarray(program.bounds[0], np.float64)
-        dims, cell = layout(lo, np.asarray(program.bounds[1], np.float64), items.primitives)
+        dims, cell = layout(lo, np.asarray(program.bounds[1], np.float64), items.primitives,
+                            max(shadow_reach(program), exact_within))
     else:
         lo, cell, dims = frame
     margin = max(float(cell.max()), shadow_reach(program), exact_within)
@@ -442,14 +449,15 @@ LOOSE = 4  # the grid's cells, at most this many times those that the bounds spa
 GROW_BY = 1 / 4  # the cells added on a side the bounds left, as a share of the grid's cells along the axis
 
 
-def reframe(plan: Plan, lo: np.ndarray, hi: np.ndarray, primitives: int) -> tuple[np.ndarray, np.ndarray] | None:
-    """Where ``plan``'s grid should lie for bounds ``lo .. hi`` holding ``primitives``: (how many cells
-    it grows by below the old first cell along each axis, the new dims), all zero and the old dims where
-    it stays as it is; None where its cells no longer suit (too coarse or too fine against ``layout``'s,
+def reframe(plan: Plan, lo: np.ndarray, hi: np.ndarray, primitives: int, reach: float
+            ) -> tuple[np.ndarray, np.ndarray] | None:
+    """Where ``plan``'s grid should lie for bounds ``lo .. hi`` holding ``primitives`` (``reach``: layout's):
+    (how many cells it grows by below the old first cell along each axis, the new dims), all zero and the
+    old dims where it stays as it is; None where its cells no longer suit (too coarse or too fine against ``layout``'s,
     or far more than the bounds span, or more than MAX_CELLS and MAX_DIM allow grown): then the grid is
     laid out again, built whole."""
     lo, hi = np.asarray(lo, np.float64), np.asarray(hi, np.float64)
-    fresh_dims, fresh_cell = layout(lo, hi, primitives)
+    fresh_dims, fresh_cell = layout(lo, hi, primitives, reach)
     ratio = float(np.prod(plan.cell / fresh_cell)) ** (1 / 3)
     if not 1 / GRID_SLACK <= ratio <= GRID_SLACK:
         return None

@@ -203,7 +203,7 @@ def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, se
     ranges = _ranges(rows)
     if not use_grid:
         return program, cells, Patch(ranges, [])
-    frame = _frame(cells.plan, program, bounds_before)
+    frame = _frame(cells.plan, program, bounds_before, exact_within)
     if frame is None:
         return program, world_grid.build(program, exact_within), Patch(ranges, None)
     done = _patch_grid(program, cells, touched, old_op)
@@ -429,7 +429,7 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     # the grid: rebuilt where its layout moves; else its runs shift, and the cells near the place are
     # listed again
     plan = cells.plan
-    frame = _frame(plan, program, None)
+    frame = _frame(plan, program, None, exact_within)
     if frame is None:
         return world_grid.build(program, exact_within), Patch(splice.rows, None, splice.spliced), rest
     n_cells = int(np.prod(plan.dims))
@@ -777,7 +777,7 @@ def _ranges(rows: np.ndarray) -> list[tuple[int, int]]:
 KEEP = "keep"  # _frame: the grid's cells stay as they are
 
 
-def _frame(plan: world_grid.Plan | None, program: Program, bounds_before):
+def _frame(plan: world_grid.Plan | None, program: Program, bounds_before, exact_within: float):
     """Where the grid lies after an edit that left ``program.bounds`` (they were ``bounds_before``; None:
     unknown, the primitives' count may have changed): KEEP, a growth for ``grid.regrid`` (grid.reframe),
     or None to build it whole."""
@@ -787,7 +787,8 @@ def _frame(plan: world_grid.Plan | None, program: Program, bounds_before):
     if bounds_before is not None and np.array_equal(bounds_before[0], bounds[0]) and np.array_equal(
             bounds_before[1], bounds[1]):
         return KEEP
-    frame = world_grid.reframe(plan, bounds[0], bounds[1], program.items.primitives)
+    frame = world_grid.reframe(plan, bounds[0], bounds[1], program.items.primitives,
+                               max(world_grid.shadow_reach(program), exact_within))
     if frame is None:
         return None
     return KEEP if not frame[0].any() and np.array_equal(frame[1], plan.dims) else frame
