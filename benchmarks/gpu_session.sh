@@ -42,6 +42,12 @@ elif [ $PART = h ]; then
   K="$B --frames ${F:-50} --scenes row --n 1,5,20,50,200 --floor off,on --modes copper --no-edits"
   M="$B --frames ${F:-50} --scenes mixed,clustered --n 200,1000 --floor on --modes copper --no-edits"
   for i in 1 2; do for w in head base; do at $w 60 row-$w-$i $K; at $w 60 mc-$w-$i $M; done; done
+elif [ $PART = j ]; then
+  # the fifth session's end: main with the helpers' CPU work (head) at 10000 and 100000, the CPU side
+  K="$B --frames ${F:-30} --scenes row,mixed,clustered --n 10000 --floor on --modes copper"
+  at head 100 scale-10k $K; at head 100 scale-10k-2 $K
+  at head 150 mc-100k $B --frames ${F:-20} --scenes mixed,clustered --n ${N:-100000} --floor on --modes copper
+  at head 80 cpu python3 benchmarks/bench_edit_cpu.py --n 10000,${N:-100000} --reps 3 --drag 10
 elif [ $PART = f ]; then
   # 14: 100000 objects, now and at the session's start; then the CPU side alone on this host
   at head 150 mixed-100k $B --frames ${F:-20} --scenes mixed --n ${N:-100000} --floor on --modes copper --json $O/mixed-100k.json
