@@ -174,10 +174,36 @@ def _vectors(nodes: list[Node], name: str, width: int) -> np.ndarray:
     return np.fromiter(flat, np.float64, width * len(nodes)).reshape(len(nodes), width)
 
 
-def _scales(nodes: list[Node], values=None) -> np.ndarray:
-    """The scale of every node as (n, 3) factors along its own axes (a uniform scale three times);
-    ``values``: their scale fields, where already read."""
-    values = list(map(attrgetter("scale"), nodes)) if values is None else values
+def _columns(nodes: list[Node], names: tuple[str, ...], widths: tuple[int, ...]) -> dict[str, np.ndarray]:
+    """The fields ``names`` of every node, ``widths`` floats each (1: a number, (n,); more: a tuple,
+    (n, width)), in two C-level passes over the nodes, one for the numbers and one for the tuples.
+
+    A node's fields lie together in memory and a large scene's nodes do not fit in the cache, so a pass
+    a field read every node's fields again from memory; and no tuple made for a node outlives its read,
+    so nothing here grows the collector's generations (a 100000-node build that kept a tuple a node paid
+    for a full collection of the scene's objects every few builds)."""
+    n, out = len(nodes), {}
+    for vector in (False, True):
+        part = [(name, w) for name, w in zip(names, widths) if (w > 1) == vector]
+        if not part:
+            continue
+        row = sum(w for _, w in part)
+        values = map(attrgetter(*(name for name, _ in part)), nodes)
+        if len(part) > 1:
+            values = chain.from_iterable(values)
+        if vector:
+            values = chain.from_iterable(values)
+        flat = np.fromiter(values, np.float64, n * row).reshape(n, row)
+        at = 0
+        for name, w in part:
+            out[name] = np.ascontiguousarray(flat[:, at] if w == 1 else flat[:, at:at + w])
+            at += w
+    return out
+
+
+def _scales(nodes: list[Node]) -> np.ndarray:
+    """The scale of every node as (n, 3) factors along its own axes (a uniform scale three times)."""
+    values = list(map(attrgetter("scale"), nodes))
     try:
         return np.repeat(np.fromiter(values, np.float64, len(values))[:, None], 3, axis=1)
     except (TypeError, ValueError):  # some are non-uniform
@@ -200,16 +226,30 @@ def compose(a_p: np.ndarray, t_p: np.ndarray, s_p: np.ndarray, general_p: np.nda
     return a, t, s, general
 
 
+class _ClassCodes(dict):
+    """The instruction code of each node class's kind (its PrimitiveSpec's), 0 for a group: looked up by
+    the node's type, a C call, where its ``kind`` is a class attribute found through the class."""
+
+    def __missing__(self, cls: type) -> int:
+        code = self[cls] = 0 if cls.kind == "group" else SPECS[cls.kind].code
+        return code
+
+
+_CLASS_CODES = _ClassCodes()
+
+
 def _kind_codes(nodes: list[Node]) -> np.ndarray:
     """The instruction code of each node's kind (its PrimitiveSpec's), 0 for a group."""
-    codes = {"group": 0, **{kind: s.code for kind, s in SPECS.items()}}
-    return np.fromiter(map(codes.__getitem__, map(attrgetter("kind"), nodes)), np.int64, len(nodes))
+    return np.fromiter(map(_CLASS_CODES.__getitem__, map(type, nodes)), np.int64, len(nodes))
 
 
-def _primitive_fields(prims: list[Primitive], code: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _primitive_fields(prims: list[Primitive], code: np.ndarray, color: np.ndarray | None = None
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Sizes (the instruction's four parameters), boxes in their own frames (centre y, half extents x, y,
-    z) and inside points in their own frames of primitives of kind codes ``code``, by their PrimitiveSpecs.
-    Read a kind at a time, so each size field is one array and each spec function one call."""
+    z) and inside points in their own frames of primitives of kind codes ``code``, by their PrimitiveSpecs;
+    ``color``: an (n, 3) array to fill with their colours, read with the sizes. Read a kind at a time, so
+    each size field is one array and each spec function one call, and a kind's fields in two passes
+    (``_columns``)."""
     n = len(prims)
     params, box, inside = np.zeros((n, 4)), np.zeros((n, 4)), np.zeros((n, 3))
     for spec in SPECS.values():
@@ -217,9 +257,14 @@ def _primitive_fields(prims: list[Primitive], code: np.ndarray) -> tuple[np.ndar
         if not len(sel):
             continue
         nodes = list(map(prims.__getitem__, sel.tolist()))
-        sizes, at = {}, 0
-        for name, width in zip(spec.sizes, spec.widths()):
-            sizes[name] = _floats(nodes, name) if width == 1 else _vectors(nodes, name, width)
+        widths = spec.widths()
+        if color is None:
+            sizes = _columns(nodes, spec.sizes, widths)
+        else:
+            sizes = _columns(nodes, ("color", *spec.sizes), (3, *widths))
+            color[sel] = sizes.pop("color")
+        at = 0
+        for name, width in zip(spec.sizes, widths):
             params[sel, at:at + width] = sizes[name].reshape(len(sel), width)
             at += width
         box[sel, 0], box[sel, 1:] = spec.bounds(**sizes) if spec.node_bounds is None else spec.node_bounds(nodes)
@@ -272,23 +317,27 @@ class _Tree:
         self.parent = np.full(n, -1, np.int64)
         self.parent[1:] = np.repeat(np.array(opened, np.int64), counts)
         self.depth = np.repeat(np.arange(len(self.levels) - 1), np.diff(self.levels))
-        # the fields every node has, read in one pass over the nodes (1.6x six passes at 100000 nodes:
-        # each node's fields are read while they are in the cache)
-        ops, ids, pos, quat, scale, k = zip(*map(attrgetter("op", "id", "position", "rotation", "scale", "k"), nodes))
-        self.op = np.fromiter(map(OP_CODES.__getitem__, ops), np.int64, n)
-        self.ids = np.fromiter(ids, np.int64, n)
+        # the fields every node has, in two passes over the nodes (_columns), the op and the modifiers
+        # in one each
+        try:
+            common = _columns(nodes, ("k", "id", "scale", "position", "rotation"), (1, 1, 1, 3, 4))
+            scale = np.repeat(common["scale"][:, None], 3, axis=1)
+        except (TypeError, ValueError):  # some scales are non-uniform
+            common = _columns(nodes, ("k", "id", "position", "rotation"), (1, 1, 3, 4))
+            scale = _scales(nodes)
+        self.op = np.fromiter(map(OP_CODES.__getitem__, map(attrgetter("op"), nodes)), np.int64, n)
+        self.ids = common["id"].astype(np.int64)
         self.prims = np.flatnonzero(~self.group)
         prims = list(map(nodes.__getitem__, self.prims.tolist()))
         self.params, self.color = np.zeros((n, 4)), np.zeros((n, 3))
         self.inside = np.zeros((n, 3))  # a point inside each primitive, in its own frame
-        fields = _primitive_fields(prims, self.code[self.prims])
+        color = np.zeros((len(prims), 3))
+        fields = _primitive_fields(prims, self.code[self.prims], color)
         self.params[self.prims], local_box, self.inside[self.prims] = fields
-        self.color[self.prims] = _vectors(prims, "color", 3)
-        self._transforms(np.fromiter(chain.from_iterable(pos), np.float64, 3 * n).reshape(n, 3),
-                         np.fromiter(chain.from_iterable(quat), np.float64, 4 * n).reshape(n, 4),
-                         _scales(nodes, scale))
+        self.color[self.prims] = color
+        self._transforms(common["position"], common["rotation"], scale)
         # k is in the units of the parent's frame
-        self.k = np.fromiter(k, np.float64, n) * self.parent_s
+        self.k = common["k"] * self.parent_s
         # nodes with modifiers: their chains of boxes in their own frames (copper.sdf.bounds), and what
         # lies inside one (its boxes are those of the unmodified world)
         self.modified = np.fromiter(map(bool, map(attrgetter("modifiers"), nodes)), bool, n)
