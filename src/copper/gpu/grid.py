@@ -125,10 +125,11 @@ def _block_keys(first: np.ndarray, span: np.ndarray, dims: np.ndarray, width: in
     """``cell * width + offset`` for every cell of each block (corner cell ``first``, ``span`` cells along
     each axis: both (m, 3); ``offset`` (m,)), concatenated block by block with z fastest.
 
-    Nested expansions, x-slabs, then their y-rows, then the rows' z-cells: each repeats a value of the
-    level above and adds a running index times a stride, so the cost is a few passes over the output
-    whatever the blocks' shapes (no loop over shapes or blocks). Only the output is in ``dtype``: in 32
-    bits, a row's value and the running index may each wrap around, their sum is still right."""
+    Nested expansions, x-slabs, then their y-rows: each repeats a value of the level above and adds a
+    running index times a stride; the rows' z-cells are then one running sum over the output (a step of
+    the z stride within a row, a jump at each row's start), so the cost is a few passes over the rows and
+    two over the output whatever the blocks' shapes (no loop over shapes or blocks). Only the output is
+    in ``dtype``: in 32 bits, the values and the running sum may wrap around, their sums are still right."""
     sx, sy, sz = span[:, 0], span[:, 1], span[:, 2]
     stride_z = width
     stride_y = int(dims[2]) * stride_z
@@ -137,13 +138,14 @@ def _block_keys(first: np.ndarray, span: np.ndarray, dims: np.ndarray, width: in
     # entry j of a level, within a parent whose entries begin at o: the parent's value + (j - o) * stride
     slab = np.repeat(base - _exclusive_sum(sx) * stride_x, sx) + np.arange(int(sx.sum())) * stride_x
     sy, sz = np.repeat(sy, sx), np.repeat(sz, sx)
-    # row r of a slab whose rows begin at row o and whose keys begin at output entry p: its first key is
-    # slab + (r - o) * stride_y, and output entry e of the row is that + (e - p - (r - o) * sz) * stride_z
-    row_at, out_at = _exclusive_sum(sy), _exclusive_sum(sy * sz)
-    value = np.repeat(slab - row_at * stride_y - (out_at - row_at * sz) * stride_z, sy)
-    value += np.arange(len(value)) * np.repeat(stride_y - sz * stride_z, sy)
-    keys = np.repeat(value.astype(dtype), np.repeat(sz, sy))
-    keys += np.arange(0, len(keys) * stride_z, stride_z, dtype=dtype)
+    row = np.repeat(slab - _exclusive_sum(sy) * stride_y, sy) + np.arange(int(sy.sum())) * stride_y
+    sz = np.repeat(sz, sy)  # each row's first key and its length
+    keys = np.full(int(sz.sum()), stride_z, dtype)
+    if len(row):
+        # a row's first key is the last key of the row before plus the jump between them
+        keys[_exclusive_sum(sz)[1:]] = (row[1:] - row[:-1] - (sz[:-1] - 1) * stride_z).astype(dtype)
+        keys[0] = row[0]
+        np.add.accumulate(keys, out=keys)
     return keys
 
 
@@ -260,13 +262,15 @@ def build(program: Program, exact_within: float = 0.0, frame: Frame | None = Non
     p = plan(program, exact_within, frame)
     if p is None:
         return whole(program.count)
-    counts, runs = window_runs(program, p, np.zeros(3, np.int64), p.dims)
+    counts, runs = window_runs(program, p, np.zeros(3, np.int64), p.dims, head=4 * int(np.prod(p.dims)))
     return assemble(p, counts, runs, clearance(p, counts > 0))
 
 
-def window_runs(program: Program, plan: Plan, w0: np.ndarray, wdims: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def window_runs(program: Program, plan: Plan, w0: np.ndarray, wdims: np.ndarray, head: int = 0
+                ) -> tuple[np.ndarray, np.ndarray]:
     """The runs of the cells ``w0 .. w0 + wdims - 1`` (a box of the grid): how many each cell has (in the
-    box's own cell order, z fastest) and them all ((m, 2): first instruction, end), cell by cell.
+    box's own cell order, z fastest) and them all ((m, 2): first instruction, end), cell by cell;
+    ``head``: words of room before the table in its buffer (the grid's header: see ``assemble``).
 
     What a cell lists depends only on what reaches that cell, so a box of cells is listed alike whether
     it is the whole grid or the part that an edit touched."""
@@ -353,7 +357,15 @@ def window_runs(program: Program, plan: Plan, w0: np.ndarray, wdims: np.ndarray)
     # runs of instructions, sorted by cell and then position: a leaf's whole range; a shell's PUSH and POP.
     # Where a run stops, as a key, is one instruction on, but the whole range on for a leaf group or an
     # intersection: looked up by the run's first instruction.
-    runs = np.concatenate([leaf_keys, *shell_keys, *inter_keys])
+    # (the others after the leaves' in one buffer: the leaves' are most of them, and not copied)
+    more = sum(len(k) for k in shell_keys) + sum(len(k) for k in inter_keys)
+    runs = leaf_keys
+    if more:
+        runs.resize(len(runs) + more, refcheck=False)  # (leaf_keys's last reference: grows in place)
+        at = len(runs) - more
+        for k in shell_keys + inter_keys:
+            runs[at:at + len(k)] = k
+            at += len(k)
     del leaf_keys, shell_keys, inter_keys  # (a large scene's are large: keep few)
     counts = np.zeros(n_cells, np.int64)
     if not len(runs):
@@ -365,27 +377,32 @@ def window_runs(program: Program, plan: Plan, w0: np.ndarray, wdims: np.ndarray)
     whole = whole[leaf[whole]]
     lengths = np.ones(width, key_type)
     lengths[start[whole]] = end[whole] - start[whole]
-    stop = runs + lengths.take(runs - (runs // width) * width)
-    # runs that continue one another merge: a run continuing run j starts at key stop[j] (a run ends by the
-    # end of the list, so that key is in run j's cell)
+    # (each pass below writes into an array it made or one no longer needed: at a large scene's sizes
+    # fresh memory costs more than the pass, and these passes are most of a build)
+    cell = runs // width
+    first = np.multiply(cell, width)
+    np.subtract(runs, first, out=first)  # each run's first instruction
+    stop = lengths.take(first)
+    # runs that continue one another merge: run j + 1 continues run j where it starts where run j stops
+    # (a run ends by the end of the list, so that is in run j's cell: a cell's first run is a new one)
     new_run = np.ones(len(runs), bool)
+    np.add(stop[:-1], runs[:-1], out=stop[:-1])
     np.not_equal(runs[1:], stop[:-1], out=new_run[1:])
-    at = np.flatnonzero(new_run)  # (index arrays: a boolean mask this irregular is slower to apply)
-    run_first = runs.take(at)
-    at[:-1] = at[1:] - 1  # the last of each run
-    at[-1] = len(runs) - 1
-    run_last = stop.take(at)
-    del runs, stop, new_run, at
-    head_cell = run_first // width
-    cell_key = head_cell * width
-    table = np.empty((len(run_first), 2), np.uint32)
-    table[:, 0] = run_first - cell_key
-    table[:, 1] = run_last - cell_key
-    # the runs come cell by cell: a cell's count is where the next listed cell's runs begin, less its own
-    begin = np.flatnonzero(head_cell[1:] != head_cell[:-1])
+    np.subtract(stop[:-1], runs[:-1], out=stop[:-1])
+    del runs
+    np.add(stop, first, out=stop)  # where each run stops: its instruction's end
+    last = np.empty(len(new_run), bool)  # the last of each merged run
+    last[:-1], last[-1] = new_run[1:], True
+    m = int(np.count_nonzero(new_run))
+    table = np.empty(head + 2 * m, np.uint32)[head:].reshape(m, 2)
+    table[:, 0] = first[new_run]
+    table[:, 1] = stop[last]
+    del first, stop, last
+    # the runs come cell by cell: a cell's count is how many of its keys begin a run
+    begin = np.flatnonzero(cell[1:] != cell[:-1])
     begin += 1
     begin = np.concatenate([[0], begin])
-    counts[head_cell[begin]] = np.diff(begin, append=len(head_cell))
+    counts[cell[begin]] = np.add.reduceat(new_run, begin, dtype=np.int64)
     return counts, table
 
 
@@ -430,13 +447,21 @@ def clearance_near(plan: Plan, listed: np.ndarray, lo: np.ndarray, hi: np.ndarra
 
 
 def assemble(plan: Plan, counts: np.ndarray, table: np.ndarray, clear: np.ndarray) -> Grid:
-    """The grid's words: four a cell (first run, run count, clear, 0), then the runs."""
+    """The grid's words: four a cell (first run, run count, clear, 0), then the runs. A table that
+    ``window_runs`` made with room for the header before it (``head``) is not copied: its buffer is the
+    words."""
     n_cells = len(counts)
-    words = np.zeros(4 * n_cells + 2 * len(table), dtype=np.uint32)
+    base = table.base
+    if (isinstance(base, np.ndarray) and base.dtype == np.uint32 and base.shape == (4 * n_cells + table.size,)
+            and table.ctypes.data == base.ctypes.data + 16 * n_cells):
+        words = base
+    else:
+        words = np.empty(4 * n_cells + 2 * len(table), dtype=np.uint32)
+        words[4 * n_cells:] = table.ravel()
     head = words[:4 * n_cells].reshape(n_cells, 4)
     head[:, 0], head[:, 1] = _exclusive_sum(counts), counts
     head[:, 2] = clear.view(np.uint32)
-    words[4 * n_cells:] = table.ravel()
+    head[:, 3] = 0
     return Grid(words, tuple(int(d) for d in plan.dims), plan.lo, plan.cell, plan.margin, plan)
 
 

@@ -238,6 +238,18 @@ class _ClassCodes(dict):
 _CLASS_CODES = _ClassCodes()
 
 
+class _OpModified(dict):
+    """By a node's (op, modifiers): its op's code (OP_CODES), plus _MODIFIED where it has modifiers; so one
+    lookup in C reads both. A node with modifiers misses (its tuple of them is its own) and is not kept."""
+
+    def __missing__(self, key: tuple[str, tuple]) -> int:
+        return OP_CODES[key[0]] | (_MODIFIED if key[1] else 0)
+
+
+_MODIFIED = 4
+_OP_MODIFIED = _OpModified({(op, ()): code for op, code in OP_CODES.items()})
+
+
 def _kind_codes(nodes: list[Node]) -> np.ndarray:
     """The instruction code of each node's kind (its PrimitiveSpec's), 0 for a group."""
     return np.fromiter(map(_CLASS_CODES.__getitem__, map(type, nodes)), np.int64, len(nodes))
@@ -325,7 +337,8 @@ class _Tree:
         except (TypeError, ValueError):  # some scales are non-uniform
             common = _columns(nodes, ("k", "id", "position", "rotation"), (1, 1, 3, 4))
             scale = _scales(nodes)
-        self.op = np.fromiter(map(OP_CODES.__getitem__, map(attrgetter("op"), nodes)), np.int64, n)
+        op = np.fromiter(map(_OP_MODIFIED.__getitem__, map(attrgetter("op", "modifiers"), nodes)), np.int64, n)
+        self.op = op & (_MODIFIED - 1)
         self.ids = common["id"].astype(np.int64)
         self.prims = np.flatnonzero(~self.group)
         prims = list(map(nodes.__getitem__, self.prims.tolist()))
@@ -340,7 +353,7 @@ class _Tree:
         self.k = common["k"] * self.parent_s
         # nodes with modifiers: their chains of boxes in their own frames (copper.sdf.bounds), and what
         # lies inside one (its boxes are those of the unmodified world)
-        self.modified = np.fromiter(map(bool, map(attrgetter("modifiers"), nodes)), bool, n)
+        self.modified = (op & _MODIFIED) != 0
         self.chains = {i: sdf_bounds.chain(nodes[i]) for i in np.flatnonzero(self.modified).tolist()}
         self.in_modified = np.zeros(n, bool)
         for d in range(1, len(self.levels) - 1):

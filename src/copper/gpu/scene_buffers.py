@@ -4,6 +4,8 @@ touched a few nodes (``copper.gpu.incremental``) and rewritten where it did more
 from __future__ import annotations
 
 import dataclasses
+from itertools import chain
+from operator import attrgetter
 
 import numpy as np
 import wgpu
@@ -298,9 +300,11 @@ def materials(program: Program, start: int = 0, end: int | None = None) -> np.nd
     end = program.count if end is None else end
     out = MATERIAL.zeros(end - start)
     prim = np.flatnonzero(program.data.view(np.int32)[start:end, CODE] < CODE_PUSH)
-    nodes = [program.nodes[start + i] for i in prim.tolist()]
-    if nodes:
-        for name in Primitive.MATERIAL:
-            out[name][prim] = np.fromiter((getattr(n, name) for n in nodes), np.float64, len(nodes))
+    nodes = list(map(program.nodes.__getitem__, (prim + start).tolist()))
+    if nodes:  # (every field of a node in one pass over them: see copper.gpu.program._columns)
+        values = chain.from_iterable(map(attrgetter(*Primitive.MATERIAL), nodes))
+        values = np.fromiter(values, np.float64, len(nodes) * len(Primitive.MATERIAL)).reshape(len(nodes), -1)
+        for j, name in enumerate(Primitive.MATERIAL):
+            out[name][prim] = values[:, j]
         np.minimum(out["emission"], HALF_MAX, out=out["emission"])
     return out
