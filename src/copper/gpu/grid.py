@@ -398,11 +398,12 @@ def window_runs(program: Program, plan: Plan, w0: np.ndarray, wdims: np.ndarray,
     table[:, 0] = first[new_run]
     table[:, 1] = stop[last]
     del first, stop, last
-    # the runs come cell by cell: a cell's count is how many of its keys begin a run
+    # the runs come cell by cell: a cell's count is its keys', less those that continue a run (few)
     begin = np.flatnonzero(cell[1:] != cell[:-1])
     begin += 1
     begin = np.concatenate([[0], begin])
-    counts[cell[begin]] = np.add.reduceat(new_run, begin, dtype=np.int64)
+    counts[cell[begin]] = np.diff(begin, append=len(cell))
+    counts -= np.bincount(cell[np.flatnonzero(~new_run)], minlength=n_cells)
     return counts, table
 
 

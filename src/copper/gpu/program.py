@@ -255,33 +255,35 @@ def _kind_codes(nodes: list[Node]) -> np.ndarray:
     return np.fromiter(map(_CLASS_CODES.__getitem__, map(type, nodes)), np.int64, len(nodes))
 
 
-def _primitive_fields(prims: list[Primitive], code: np.ndarray, color: np.ndarray | None = None
-                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _primitive_fields(prims: list[Primitive], code: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Sizes (the instruction's four parameters), boxes in their own frames (centre y, half extents x, y,
-    z) and inside points in their own frames of primitives of kind codes ``code``, by their PrimitiveSpecs;
-    ``color``: an (n, 3) array to fill with their colours, read with the sizes. Read a kind at a time, so
-    each size field is one array and each spec function one call, and a kind's fields in two passes
-    (``_columns``)."""
+    z) and inside points in their own frames of primitives of kind codes ``code``, by their PrimitiveSpecs.
+    Read a kind at a time, so each size field is one array and each spec function one call."""
     n = len(prims)
     params, box, inside = np.zeros((n, 4)), np.zeros((n, 4)), np.zeros((n, 3))
     for spec in SPECS.values():
         sel = np.flatnonzero(code == spec.code)
-        if not len(sel):
-            continue
-        nodes = list(map(prims.__getitem__, sel.tolist()))
-        widths = spec.widths()
-        if color is None:
-            sizes = _columns(nodes, spec.sizes, widths)
-        else:
-            sizes = _columns(nodes, ("color", *spec.sizes), (3, *widths))
-            color[sel] = sizes.pop("color")
-        at = 0
-        for name, width in zip(spec.sizes, widths):
-            params[sel, at:at + width] = sizes[name].reshape(len(sel), width)
-            at += width
-        box[sel, 0], box[sel, 1:] = spec.bounds(**sizes) if spec.node_bounds is None else spec.node_bounds(nodes)
-        inside[sel] = spec.inside(**sizes) if spec.node_inside is None else spec.node_inside(nodes)
+        if len(sel):
+            nodes = list(map(prims.__getitem__, sel.tolist()))
+            params[sel], box[sel], inside[sel] = _kind_fields(spec, nodes, _columns(nodes, spec.sizes, spec.widths()))
     return params, box, inside
+
+
+def _kind_fields(spec, nodes: list[Primitive], sizes: dict[str, np.ndarray]
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``_primitive_fields`` of ``nodes``, all of ``spec``'s kind, whose size fields are ``sizes``."""
+    n = len(nodes)
+    params, box = np.zeros((n, 4)), np.zeros((n, 4))
+    at = 0
+    for name, width in zip(spec.sizes, spec.widths()):
+        params[:, at:at + width] = sizes[name].reshape(n, width)
+        at += width
+    box[:, 0], box[:, 1:] = spec.bounds(**sizes) if spec.node_bounds is None else spec.node_bounds(nodes)
+    inside = spec.inside(**sizes) if spec.node_inside is None else spec.node_inside(nodes)
+    return params, box, inside
+
+
+_SPEC_OF_CODE = {s.code: s for s in SPECS.values()}
 
 
 def _quat_matrices(q: np.ndarray) -> np.ndarray:
@@ -329,28 +331,37 @@ class _Tree:
         self.parent = np.full(n, -1, np.int64)
         self.parent[1:] = np.repeat(np.array(opened, np.int64), counts)
         self.depth = np.repeat(np.arange(len(self.levels) - 1), np.diff(self.levels))
-        # the fields every node has, in two passes over the nodes (_columns), the op and the modifiers
-        # in one each
-        try:
-            common = _columns(nodes, ("k", "id", "scale", "position", "rotation"), (1, 1, 1, 3, 4))
-            scale = np.repeat(common["scale"][:, None], 3, axis=1)
-        except (TypeError, ValueError):  # some scales are non-uniform
-            common = _columns(nodes, ("k", "id", "position", "rotation"), (1, 1, 3, 4))
-            scale = _scales(nodes)
-        op = np.fromiter(map(_OP_MODIFIED.__getitem__, map(attrgetter("op", "modifiers"), nodes)), np.int64, n)
-        self.op = op & (_MODIFIED - 1)
-        self.ids = common["id"].astype(np.int64)
-        self.prims = np.flatnonzero(~self.group)
-        prims = list(map(nodes.__getitem__, self.prims.tolist()))
+        # the fields of a kind of node in two passes over its nodes (_columns: those every node has and
+        # a primitive's colour and sizes), the op and the modifiers in one pass over all
         self.params, self.color = np.zeros((n, 4)), np.zeros((n, 3))
         self.inside = np.zeros((n, 3))  # a point inside each primitive, in its own frame
-        color = np.zeros((len(prims), 3))
-        fields = _primitive_fields(prims, self.code[self.prims], color)
-        self.params[self.prims], local_box, self.inside[self.prims] = fields
-        self.color[self.prims] = color
-        self._transforms(common["position"], common["rotation"], scale)
+        k, ids = np.empty(n), np.empty(n)
+        pos, quat, scale, local_box = np.empty((n, 3)), np.empty((n, 4)), np.empty((n, 3)), np.zeros((n, 4))
+        for code in np.unique(self.code).tolist():
+            sel = np.flatnonzero(self.code == code)
+            part = list(map(nodes.__getitem__, sel.tolist()))
+            spec = _SPEC_OF_CODE.get(code)
+            if spec is None:
+                names, widths = ("k", "id"), (1, 1)
+            else:
+                names, widths = ("color", *spec.sizes, "k", "id"), (3, *spec.widths(), 1, 1)
+            try:
+                fields = _columns(part, (*names, "scale", "position", "rotation"), (*widths, 1, 3, 4))
+                scale[sel] = fields.pop("scale")[:, None]
+            except (TypeError, ValueError):  # some scales are non-uniform
+                fields = _columns(part, (*names, "position", "rotation"), (*widths, 3, 4))
+                scale[sel] = _scales(part)
+            k[sel], ids[sel], pos[sel], quat[sel] = (fields.pop(f) for f in ("k", "id", "position", "rotation"))
+            if spec is not None:
+                self.color[sel] = fields.pop("color")
+                self.params[sel], local_box[sel], self.inside[sel] = _kind_fields(spec, part, fields)
+        op = np.fromiter(map(_OP_MODIFIED.__getitem__, map(attrgetter("op", "modifiers"), nodes)), np.int64, n)
+        self.op = op & (_MODIFIED - 1)
+        self.ids = ids.astype(np.int64)
+        self.prims = np.flatnonzero(~self.group)
+        self._transforms(pos, quat, scale)
         # k is in the units of the parent's frame
-        self.k = common["k"] * self.parent_s
+        self.k = k * self.parent_s
         # nodes with modifiers: their chains of boxes in their own frames (copper.sdf.bounds), and what
         # lies inside one (its boxes are those of the unmodified world)
         self.modified = (op & _MODIFIED) != 0
@@ -360,7 +371,7 @@ class _Tree:
             idx = self.level(d)
             p = self.parent[idx]
             self.in_modified[idx] = self.in_modified[p] | self.modified[p]
-        self._boxes(local_box)
+        self._boxes(local_box[self.prims])
 
     @property
     def children(self) -> dict[int, list[int]]:
