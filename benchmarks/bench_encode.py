@@ -1,6 +1,8 @@
-"""CPU time of the full build (the flat encoding and the world grid) on the benchmark's scenes, optionally
-against another version of gpu/program.py, the two interleaved in one process (CPU time, not wall time: on
-a shared machine the wall clock mostly measures the wait for a core).
+"""CPU time of the full build's parts on the benchmark's scenes: the flat encoding, the world grid, the
+materials and what ``incremental.prepare`` keeps for the patches (all that ``SceneBuffers.update`` does
+without a patch but the uploads), optionally against another version of gpu/program.py, the two interleaved
+in one process (CPU time, not wall time: on a shared machine the wall clock mostly measures the wait for a
+core). Its ``median`` lines are those benchmarks/interleave.py compares between two checkouts.
 Usage: python benchmarks/bench_encode.py [--scenes mixed] [--n 10000,100000] [--reps 5]
        [--against FILE]   (FILE: e.g. git show REV:src/copper/gpu/program.py > FILE)"""
 
@@ -14,14 +16,15 @@ import time
 import numpy as np
 
 from copper.bench import scenes
-from copper.gpu import grid
+from copper.gpu import grid, incremental
 from copper.gpu import program as current
+from copper.gpu.scene_buffers import materials
 
 
-def _cpu(fn, *args, **kw) -> float:
+def _cpu(fn, *args, **kw):
     t0 = time.process_time()
-    fn(*args, **kw)
-    return time.process_time() - t0
+    out = fn(*args, **kw)
+    return time.process_time() - t0, out
 
 
 def main() -> None:
@@ -40,19 +43,25 @@ def main() -> None:
     for kind in args.scenes.split(","):
         for n in map(int, args.n.split(",")):
             scene = scenes.build(kind, n, True, (320, 180))
-            program = current.encode(scene, flat=True)
             if other is not None:
-                assert other.encode(scene, flat=True).data.tobytes() == program.data.tobytes()
-            mine, theirs, cells = [], [], []
+                a, b = current.encode(scene, flat=True), other.encode(scene, flat=True)
+                assert a.data.tobytes() == b.data.tobytes()
+            times: dict[str, list[float]] = {}
             for _ in range(args.reps):
-                mine.append(_cpu(current.encode, scene, flat=True))
                 if other is not None:
-                    theirs.append(_cpu(other.encode, scene, flat=True))
-                cells.append(_cpu(grid.build, program))
-            line = f"{kind} n={n}: encode {np.median(mine) * 1e3:.0f} ms CPU"
-            if other is not None:
-                line += f" (against {np.median(theirs) * 1e3:.0f} ms: {np.median(theirs) / np.median(mine):.2f}x)"
-            print(f"{line}, grid {np.median(cells) * 1e3:.0f} ms CPU", flush=True)
+                    times.setdefault("encode against", []).append(_cpu(other.encode, scene, flat=True)[0])
+                parts = {}
+                parts["encode"], program = _cpu(current.encode, scene, flat=True)
+                parts["grid"], cells = _cpu(grid.build, program)
+                parts["materials"], _ = _cpu(materials, program)
+                parts["prepare"], _ = _cpu(incremental.prepare, program, cells)
+                parts["build"] = sum(parts.values())
+                for name, t in parts.items():
+                    times.setdefault(name, []).append(t)
+                del program, cells
+            for name, ts in times.items():
+                print(f"{kind} n={n} {name}: median {np.median(ts) * 1e3:.1f} ms CPU (min {np.min(ts) * 1e3:.1f})",
+                      flush=True)
 
 
 if __name__ == "__main__":
