@@ -247,6 +247,7 @@ class _OpModified(dict):
 
 
 _MODIFIED = 4
+_VISIBLE = attrgetter("visible")  # (filter calls it in C: no bytecode a child, as a comprehension runs)
 _OP_MODIFIED = _OpModified({(op, ()): code for op, code in OP_CODES.items()})
 
 
@@ -314,7 +315,7 @@ class _Tree:
         frontier = np.flatnonzero(codes[0] == 0)  # the groups of the last level
         while len(frontier):
             for g in frontier.tolist():
-                kids = [c for c in self.nodes[g].children if c.visible]
+                kids = list(filter(_VISIBLE, self.nodes[g].children))
                 opened.append(g)
                 firsts.append(len(self.nodes))
                 counts.append(len(kids))
