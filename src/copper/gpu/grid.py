@@ -360,13 +360,14 @@ def window_runs(program: Program, plan: Plan, w0: np.ndarray, wdims: np.ndarray,
     # (the others after the leaves' in one buffer: the leaves' are most of them, and not copied)
     more = sum(len(k) for k in shell_keys) + sum(len(k) for k in inter_keys)
     runs = leaf_keys
+    del leaf_keys  # (so that the buffer has one reference and may grow in place: resize checks)
     if more:
-        runs.resize(len(runs) + more, refcheck=False)  # (leaf_keys's last reference: grows in place)
+        runs.resize(len(runs) + more)
         at = len(runs) - more
         for k in shell_keys + inter_keys:
             runs[at:at + len(k)] = k
             at += len(k)
-    del leaf_keys, shell_keys, inter_keys  # (a large scene's are large: keep few)
+    del shell_keys, inter_keys  # (a large scene's are large: keep few)
     counts = np.zeros(n_cells, np.int64)
     if not len(runs):
         return counts, np.zeros((0, 2), np.uint32)

@@ -163,25 +163,14 @@ class Program:
         return found
 
 
-def _floats(nodes: list[Node], name: str) -> np.ndarray:
-    """The float field ``name`` of every node, as an array (one C-level pass, no per-node Python code)."""
-    return np.fromiter(map(attrgetter(name), nodes), np.float64, len(nodes))
-
-
-def _vectors(nodes: list[Node], name: str, width: int) -> np.ndarray:
-    """The tuple field ``name`` (``width`` floats) of every node, as an (n, width) array."""
-    flat = chain.from_iterable(map(attrgetter(name), nodes))
-    return np.fromiter(flat, np.float64, width * len(nodes)).reshape(len(nodes), width)
-
-
 def _columns(nodes: list[Node], names: tuple[str, ...], widths: tuple[int, ...]) -> dict[str, np.ndarray]:
     """The fields ``names`` of every node, ``widths`` floats each (1: a number, (n,); more: a tuple,
     (n, width)), in two C-level passes over the nodes, one for the numbers and one for the tuples.
 
     A node's fields lie together in memory and a large scene's nodes do not fit in the cache, so a pass
     a field read every node's fields again from memory; and no tuple made for a node outlives its read,
-    so nothing here grows the collector's generations (a 100000-node build that kept a tuple a node paid
-    for a full collection of the scene's objects every few builds)."""
+    so nothing here grows the collector's generations (tuples kept a node each made large builds pay for
+    full collections of the scene's objects: docs/performance.md, "The full build, fifth session")."""
     n, out = len(nodes), {}
     for vector in (False, True):
         part = [(name, w) for name, w in zip(names, widths) if (w > 1) == vector]
