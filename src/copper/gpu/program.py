@@ -217,14 +217,12 @@ def compose(a_p: np.ndarray, t_p: np.ndarray, s_p: np.ndarray, general_p: np.nda
 
 class _ClassCodes(dict):
     """The instruction code of each node class's kind (its PrimitiveSpec's), 0 for a group: looked up by
-    the node's type, a C call, where its ``kind`` is a class attribute found through the class."""
+    the node's type, a C call, where its ``kind`` is a class attribute found through the class. Made for
+    one encoding (a primitive may be registered between two: copper.sdf.primitives.register)."""
 
     def __missing__(self, cls: type) -> int:
         code = self[cls] = 0 if cls.kind == "group" else SPECS[cls.kind].code
         return code
-
-
-_CLASS_CODES = _ClassCodes()
 
 
 class _OpModified(dict):
@@ -240,9 +238,11 @@ _VISIBLE = attrgetter("visible")  # (filter calls it in C: no bytecode a child, 
 _OP_MODIFIED = _OpModified({(op, ()): code for op, code in OP_CODES.items()})
 
 
-def _kind_codes(nodes: list[Node]) -> np.ndarray:
-    """The instruction code of each node's kind (its PrimitiveSpec's), 0 for a group."""
-    return np.fromiter(map(_CLASS_CODES.__getitem__, map(type, nodes)), np.int64, len(nodes))
+def _kind_codes(nodes: list[Node], codes: _ClassCodes | None = None) -> np.ndarray:
+    """The instruction code of each node's kind (its PrimitiveSpec's), 0 for a group; ``codes``: those of
+    the classes already looked up in this encoding."""
+    codes = _ClassCodes() if codes is None else codes
+    return np.fromiter(map(codes.__getitem__, map(type, nodes)), np.int64, len(nodes))
 
 
 def _primitive_fields(prims: list[Primitive], code: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -273,9 +273,6 @@ def _kind_fields(spec, nodes: list[Primitive], sizes: dict[str, np.ndarray]
     return params, box, inside
 
 
-_SPEC_OF_CODE = {s.code: s for s in SPECS.values()}
-
-
 def _quat_matrices(q: np.ndarray) -> np.ndarray:
     """(n, 4) unit quaternions (w, x, y, z) to (n, 3, 3) rotation matrices."""
     w, x, y, z = q.T
@@ -298,7 +295,8 @@ class _Tree:
 
     def __init__(self, root: Node):
         self.nodes: list[Node] = [root]
-        codes = [_kind_codes([root])]  # each level's kind codes: 0 for a group
+        by_class = _ClassCodes()
+        codes = [_kind_codes([root], by_class)]  # each level's kind codes: 0 for a group
         self.levels = [0, 1]  # depth d is indices levels[d]:levels[d + 1]
         opened, firsts, counts = [], [], []  # each group with its first child and how many it has
         frontier = np.flatnonzero(codes[0] == 0)  # the groups of the last level
@@ -310,7 +308,7 @@ class _Tree:
                 counts.append(len(kids))
                 self.nodes.extend(kids)
             start = self.levels[-1]
-            codes.append(_kind_codes(self.nodes[start:]))
+            codes.append(_kind_codes(self.nodes[start:], by_class))
             frontier = np.flatnonzero(codes[-1] == 0) + start
             self.levels.append(len(self.nodes))
         nodes, n = self.nodes, len(self.nodes)
@@ -327,10 +325,11 @@ class _Tree:
         self.inside = np.zeros((n, 3))  # a point inside each primitive, in its own frame
         k, ids = np.empty(n), np.empty(n)
         pos, quat, scale, local_box = np.empty((n, 3)), np.empty((n, 4)), np.empty((n, 3)), np.zeros((n, 4))
+        spec_of = {s.code: s for s in SPECS.values()}
         for code in np.unique(self.code).tolist():
             sel = np.flatnonzero(self.code == code)
             part = list(map(nodes.__getitem__, sel.tolist()))
-            spec = _SPEC_OF_CODE.get(code)
+            spec = spec_of.get(code)
             if spec is None:
                 names, widths = ("k", "id"), (1, 1)
             else:
