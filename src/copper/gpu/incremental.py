@@ -254,24 +254,30 @@ def prepare(program: Program, cells: world_grid.Grid | None = None) -> None:
         return
     if tree.group[0] and tree.count[0] > WIDE:
         _fold(tree, 0)  # (the same box: it keeps the hull)
-    tree._halves = np.sort(world_grid.primitive_halves(program.data))
+    tree._halves = roomy(np.sort(world_grid.primitive_halves(program.data)))
+    _item_of(program)  # (made here, so that it has room too: a splice moves it)
     root = tree.nodes[0]
     tree._all_shown = isinstance(root, Group) and int(tree.count[0]) == len(root.children)
     n = len(tree.nodes)
-    roomy = [(tree, name) for name, a in vars(tree).items() if isinstance(a, np.ndarray) and len(a) == n
-             and name != "prims"]
-    roomy += [(items, name) for name, a in vars(items).items() if isinstance(a, np.ndarray)]
-    roomy.append((program, "data"))
+    moving = [(tree, name) for name, a in vars(tree).items() if isinstance(a, np.ndarray) and len(a) == n
+             and name != "prims"] + [(tree, "prims")]
+    moving += [(items, name) for name, a in vars(items).items() if isinstance(a, np.ndarray)]
+    moving.append((program, "data"))
     if cells is not None and cells.plan is not None:
-        roomy += [(cells.plan, name) for name in ("leaf", "listed", "active", "depth", "first", "last")]
-        roomy.append((cells, "words"))
-    for owner, name in roomy:
+        moving += [(cells.plan, name) for name in ("leaf", "listed", "active", "depth", "first", "last")]
+        moving.append((cells, "words"))
+    for owner, name in moving:
         array = getattr(owner, name)
         if array.ndim and array.flags.c_contiguous:
-            setattr(owner, name, _room(array, len(array)))
+            setattr(owner, name, roomy(array))
 
 
 MAX_SPLICE = 64  # the most primitives put in or taken out at one place of the root's list that are spliced
+
+
+def roomy(array: np.ndarray) -> np.ndarray:
+    """``array`` in a buffer with room to grow (``ROOM``), so that the splices to come move it in place."""
+    return _room(array, len(array))
 
 
 def spliced(array: np.ndarray, at: int, removed: int, rows: np.ndarray) -> np.ndarray:
@@ -377,7 +383,9 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     tree.count[0] += delta
     tree.levels = tree.levels[:2] + [level + delta for level in tree.levels[2:]]
     tree.code[fresh] = _kind_codes(inserted)
-    tree.prims = np.flatnonzero(~tree.group)
+    p0, p1 = np.searchsorted(tree.prims, [at, at + r])  # (the primitives' tree indices, sorted: those taken out)
+    tree.prims = spliced(tree.prims, int(p0), int(p1 - p0), fresh)
+    tree.prims[int(p0) + n_new:] += delta
     hulls = getattr(tree, "_hulls", {})
     root_hull = hulls.pop(0, None)
     tree._hulls = {int(shift(np.int64(g))): (*h[:5], int(shift(np.int64(h[5]))), h[6]) for g, h in hulls.items()}
@@ -408,11 +416,13 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     program.bounds, program.unbounded = rows.bounds, rows.unbounded
     starts = np.arange(s0, s0 + n_new)
     past = s0 + r  # the first instruction after the place (old numbering)
-    _shift(items.start, past, delta)
+    # (items come in instruction order, and those before the place end before it and have their parents
+    # before it: only those after it move, and their parents there)
+    items.start[j + r:] += delta
     items.start = spliced(items.start, j, r, starts)
-    _shift(items.end, past + 1, delta)
+    items.end[j + r:] += delta
     items.end = spliced(items.end, j, r, starts + 1)
-    _shift(items.parent, j + r, delta)
+    _shift(items.parent[j + r:], j + r, delta)
     items.parent = spliced(items.parent, j, r, np.full(n_new, -1))
     items.group = spliced(items.group, j, r, np.zeros(n_new, bool))
     if items.modified is not None:
@@ -435,17 +445,19 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     n_cells = int(np.prod(plan.dims))
     table_at = 4 * n_cells
     table = cells.words[table_at:].reshape(-1, 2)
-    head = cells.words[:table_at].reshape(n_cells, 4)
-    # cells where the instructions on both sides of the place are listed: their runs join or part
+    # cells where the instructions on both sides of the place are listed: their runs join or part. Each
+    # lies in a top-level item (the one before the place ends there, the one after begins there), listed
+    # at most in its box of cells (_listed_box); where the two boxes meet, the cells are listed again
     near = []
     if s0 > 0 and s0 + r < count_before:
-        sides = []
-        for x in (s0 - 1, s0 + r):
-            runs = np.flatnonzero((table[:, 0] <= x) & (table[:, 1] > x))
-            sides.append(np.searchsorted(head[:, 0].astype(np.int64), runs, side="right") - 1)
-        both = np.intersect1d(*sides)
-        if len(both):
-            near.append(np.stack(np.unravel_index(both, tuple(plan.dims)), axis=1))
+        before = int(np.searchsorted(items.start[:j], s0 - 1, side="right")) - 1  # (items before j: as they were)
+        while items.parent[before] >= 0:
+            before = int(items.parent[before])
+        # (the item after the place: j + r in the plan, still numbered as before the splice; j + n_new now)
+        (lo0, hi0), (lo1, hi1) = _listed_box(plan, items, before, before), _listed_box(plan, items, j + r, j + n_new)
+        c0, c1 = np.maximum(lo0, lo1), np.minimum(hi0, hi1)
+        if (c0 <= c1).all():
+            near += [c0[None], c1[None]]
     gone_items = np.arange(j, j + r)
     old_listed = plan.listed[gone_items]
     near += [plan.first[gone_items][old_listed], plan.last[gone_items][old_listed]]
@@ -464,13 +476,9 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     # before what was put in; one that ends inside what was taken out lies in a cell listed again below)
     words = []
     if delta and past < count_before:  # (no run ends past the end of the list: an add or delete there)
-        step = np.uint32(delta % (1 << 32))  # (unsigned sums wrap around: adding this subtracts -delta)
-        later = table[:, 1] > past  # (a run's start is below its end: no start moves without its end)
-        moved_runs = np.flatnonzero(later)
-        if len(moved_runs):
-            np.add(table[:, 0], step, out=table[:, 0], where=later & (table[:, 0] >= past))
-            table[moved_runs, 1] += step
-            words.append((table_at + 2 * int(moved_runs[0]), len(cells.words)))
+        moved_run = _renumber(table, past, delta)
+        if moved_run is not None:
+            words.append((table_at + 2 * moved_run, len(cells.words)))
     near = [c for c in near if len(c)]
     # (what was taken out and what was put in: plain primitives, none an intersection)
     boxes = [np.concatenate(pair) for pair in zip(out_boxes, (tree.lo[fresh], tree.hi[fresh], tree.k[fresh]))]
@@ -487,6 +495,53 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
             more, shift = more + shift.ranges(), None
         return cells, Patch(splice.rows, words + more, splice.spliced, shift, _region(plan, *boxes, cleared)), rest
     return cells, Patch(splice.rows, words, splice.spliced, region=_region(plan, *boxes, None)), rest
+
+
+def _listed_box(plan: world_grid.Plan, items, old: int, now: int) -> tuple[np.ndarray, np.ndarray]:
+    """The first and last cells (inclusive; first past last: none) of a box holding every cell that lists
+    an instruction of top-level item ``old`` of ``plan`` (``now`` in ``items``, which may be numbered
+    after a splice, as ``old`` is before it): a leaf's reach; an opened group's PUSH and POP are listed
+    only where one of its listed leaves is; an intersection, everywhere."""
+    if items.op[now] == world_grid.INTERSECT:
+        return np.zeros(3, np.int64), plan.dims - 1
+    if plan.leaf[old]:
+        rows = slice(old, old + 1)
+    else:  # (its descendants follow it: the items that start before its end)
+        below = int(np.searchsorted(items.start, items.end[now], side="left")) - now - 1
+        rows = slice(old + 1, old + 1 + below)
+    shown = plan.listed[rows]
+    if not shown.any():
+        return np.zeros(3, np.int64), np.full(3, -1, np.int64)
+    return plan.first[rows][shown].min(axis=0), plan.last[rows][shown].max(axis=0)
+
+
+RENUMBER = 1 << 19  # words that _renumber compares at a time (its scratch stays in the cache)
+
+
+def _renumber(table: np.ndarray, past: int, delta: int) -> int | None:
+    """Move every run of ``table`` ((m, 2) uint32, in place) with the instructions from ``past`` on by
+    ``delta``: starts from ``past`` on, ends beyond it (a run's start is below its end, so no start moves
+    without its end); the first run that changed (None: none). At 100000 primitives the table holds
+    millions of runs: a few passes in C over the words a block at a time, with no index arrays and no
+    masked loops (numpy's ``where=`` and a broadcast over the two words of a run are each several times
+    slower)."""
+    words = table.reshape(-1)
+    block = min(RENUMBER, len(words))
+    bounds = np.tile(np.array([past, past + 1], np.uint32), block // 2)  # (a start's bound, an end's)
+    moves, raise_by = np.empty(block, bool), np.empty(block, np.uint32)
+    step = np.uint32(delta % (1 << 32))  # (unsigned sums wrap around: adding this subtracts -delta)
+    first = None
+    for a in range(0, len(words), block):
+        part = words[a:a + block]
+        np.greater_equal(part, bounds[:len(part)], out=moves[:len(part)])
+        if first is None:
+            at = int(moves[:len(part)].argmax())
+            if not moves[at]:
+                continue
+            first = (a + at) // 2
+        np.multiply(moves[:len(part)], step, out=raise_by[:len(part)])
+        part += raise_by[:len(part)]
+    return first
 
 
 FEW = 16  # edits of at most this many nodes find them by their ids, without indexing the whole tree
@@ -753,9 +808,9 @@ def _typical_spliced(program: Program, out: np.ndarray, put: np.ndarray) -> None
                 program.__dict__.pop("_typical_size", None)
                 tree.__dict__.pop("_halves", None)
                 return
-            halves = np.delete(halves, i)
-        put = np.sort(put)
-        halves = np.insert(halves, np.searchsorted(halves, put), put)
+            halves = spliced(halves, i, 1, put[:0])
+        for v in np.sort(put).tolist():
+            halves = spliced(halves, int(np.searchsorted(halves, v)), 0, np.array([v], halves.dtype))
     tree._halves = halves
     mid = len(halves) // 2
     # (the median as np.median takes it, of the middle one or two)

@@ -225,7 +225,7 @@ class SceneBuffers:
         self.materials = self._reserve(self.materials, program.count * MATERIAL.nbytes, wgpu.BufferUsage.STORAGE)
         self.mods = self._reserve(self.mods, program.modifiers.nbytes, wgpu.BufferUsage.STORAGE)
         queue = self.device.queue
-        self._materials = materials(program)  # (kept: a splice moves its rows)
+        self._materials = incremental.roomy(materials(program))  # (kept: a splice moves its rows in place)
         queue.write_buffer(self.mods, 0, program.modifiers)
         if program.count:
             queue.write_buffer(self.insts, 0, program.data)
