@@ -2,7 +2,8 @@
 scene's own call (``Scene.add``, ``Scene.remove``, a field assignment) and ``Renderer.update`` (change
 detection, the patch of the instructions and the grid, the uploads), each followed by a frame that is not
 timed here (at a small size, so that a software driver's frame stays short). The sequence is the bench's:
-a full build, then a move, an add and a delete, ``--reps`` times; then a drag of ``--drag`` frames with the
+a full build, then a move, an add and a delete (at the end of the root's list), a delete from the middle
+of it and the object put back there, ``--reps`` times; then a drag of ``--drag`` frames with the
 object selected; then a sphere put above the scene's box and dragged on up (``drag out``: the bounds move
 every frame). Latency on a GPU is about these plus the frame there.
 
@@ -23,7 +24,7 @@ from copper.bench import scenes
 from copper.bench.edits import drag_target
 from copper.gpu.device import sync
 from copper.gpu.renderer import Renderer
-from copper.scene import Sphere
+from copper.scene import Primitive, Sphere
 
 
 def measure(kind: str, n: int, reps: int, drag: int, size) -> dict[str, dict[str, float]]:
@@ -37,8 +38,8 @@ def measure(kind: str, n: int, reps: int, drag: int, size) -> dict[str, dict[str
         r.device.queue.submit([enc.finish()])
         sync(r.device)
 
-    times: dict[str, dict[str, list[float]]] = {k: {"edit": [], "update": []}
-                                                for k in ("rebuild", "move", "add", "delete", "drag", "drag out")}
+    kinds = ("rebuild", "move", "add", "delete", "delete inside", "add inside", "drag", "drag out")
+    times: dict[str, dict[str, list[float]]] = {k: {"edit": [], "update": []} for k in kinds}
     how: dict[str, set] = {k: set() for k in times}
 
     def step(name, edit, selected=frozenset()):
@@ -62,6 +63,13 @@ def measure(kind: str, n: int, reps: int, drag: int, size) -> dict[str, dict[str
         step("move", lambda i=i: setattr(target, "position", (start[0] + (0.1 if i % 2 == 0 else 0.0), *start[1:])))
         added = step("add", lambda: scene.add(Sphere(0.5, position=tuple(scene.camera.target))))
         step("delete", lambda added=added: scene.remove(added))
+        # the modeler's delete of a selected object, from the middle of the list, and its undo
+        kids = scene.root.children
+        at = next(k for k in range(len(kids) // 2 + 7 * i, len(kids))
+                  if isinstance(kids[k], Primitive) and kids[k].op != "intersect")
+        inside = kids[at]
+        step("delete inside", lambda inside=inside: scene.remove(inside))
+        step("add inside", lambda inside=inside, at=at: scene.add(inside, index=at))
     target.position = start
     selected = frozenset({target.id})
     r.update(scene, selected)
