@@ -482,3 +482,96 @@ def test_splices_found_by_the_tracker_and_their_undo_match_a_full_rebuild(monkey
         update()
     assert how == ["patched"] * 12, how
     assert None not in windows and max(w[2] - w[0] for w in windows[:6]) <= 2, windows
+
+
+def test_runs_after_a_splice_are_renumbered_in_blocks_as_one_pass_would(monkeypatch):
+    """incremental._renumber against the rule it keeps (starts from the place on and ends beyond it move by
+    the splice's count; a negative count wraps around as the GPU's sums do), in blocks smaller than the
+    table so that a block with nothing to move, the first moved run inside a later block and a table's
+    last short block all occur."""
+    from copper.gpu import incremental
+    rng = np.random.default_rng(5)
+    for block, past, delta in [(8, 300, 1), (8, 300, -3), (6, 0, 2), (1 << 19, 500, -1), (8, 10**6, 1)]:
+        monkeypatch.setattr(incremental, "RENUMBER", block)
+        starts = np.sort(rng.integers(0, 600, 101)).astype(np.uint32)  # (early runs first: blocks skipped)
+        table = np.stack([starts, starts + rng.integers(1, 4, len(starts)).astype(np.uint32)], axis=1)
+        if past >= 2:  # (a run ending at the place stays; one starting there moves)
+            table[len(table) // 2:len(table) // 2 + 2] = [(past - 2, past), (past, past + 1)]
+        want = table.astype(np.int64)
+        want[:, 0] += np.where(table[:, 0] >= past, delta, 0)
+        want[:, 1] += np.where(table[:, 1] > past, delta, 0)
+        moved = np.flatnonzero((table[:, 0] >= past) | (table[:, 1] > past))
+        got = incremental._renumber(table, past, delta)
+        assert table.tobytes() == (want % (1 << 32)).astype(np.uint32).tobytes(), (block, past, delta)
+        assert got == (int(moved[0]) if len(moved) else None), (block, past, delta)
+
+
+def _with_intersections(scene):
+    """``scene`` with two intersections near the end of the root's list, spheres over the whole scene (so
+    that they cut nothing away and the bounds stay), as in a scene cut to a shape at the top."""
+    lo, hi = encode(scene, flat=True).bounds
+    radius = float(np.linalg.norm(np.subtract(hi, lo)))
+    for at in (-3, -7):
+        scene.add(Sphere(radius, position=tuple((np.add(lo, hi) / 2).tolist()), op="intersect"),
+                  index=len(scene.root.children) + at)
+    return scene
+
+
+def test_the_cells_where_a_top_level_item_is_listed_lie_in_its_box_of_cells():
+    """incremental._listed_box (where a splice looks for runs that join or part) against the run table
+    itself: every cell holding a run over a top-level item's first or last instruction lies in the box, and
+    a listed primitive's box is exactly the cells that list it. Groups opened in the grid and
+    intersections (listed everywhere) are among the items."""
+    from copper.gpu import incremental
+    program = encode(_with_intersections(scenes.build("mixed", 600, True, (320, 180))), flat=True)
+    cells = world_grid.build(program)
+    plan, items = cells.plan, program.items
+    n_cells = int(np.prod(plan.dims))
+    head = cells.words[:4 * n_cells].reshape(n_cells, 4).astype(np.int64)
+    table = cells.words[4 * n_cells:].reshape(-1, 2).astype(np.int64)
+    cell_of_run = np.repeat(np.arange(n_cells), head[:, 1])
+    top = np.flatnonzero(items.parent < 0)
+    kinds = {"opened": top[~plan.leaf[top]], "intersection": top[items.op[top] == world_grid.INTERSECT],
+             "primitive": top[plan.listed[top] & ~items.group[top]]}
+    assert all(len(v) for v in kinds.values()), {k: len(v) for k, v in kinds.items()}
+    for kind, rows in kinds.items():
+        for i in rows[:40].tolist():
+            lo, hi = incremental._listed_box(plan, items, i, i)
+            for x in (int(items.start[i]), int(items.end[i]) - 1):
+                at = np.stack(np.unravel_index(cell_of_run[(table[:, 0] <= x) & (table[:, 1] > x)], tuple(plan.dims)),
+                              axis=1)
+                assert len(at) and (at >= lo).all() and (at <= hi).all(), (kind, i, x)
+                if kind == "primitive":
+                    assert (at.min(axis=0) == lo).all() and (at.max(axis=0) == hi).all(), (i, x)
+                    assert len(at) == np.prod(hi - lo + 1), (i, x)
+
+
+def test_splices_beside_groups_and_intersections_at_the_top_match_a_full_rebuild():
+    """Deletes and inserts of one primitive just before and just after top-level groups (opened in the grid)
+    and intersections, where the runs on either side of the place join or part in the cells both list."""
+    device = default_device()
+    scene = _with_intersections(scenes.build("mixed", 1200, True, (320, 180)))
+    buffers = SceneBuffers(device, grid=True)
+    buffers.update(scene)
+    lo, hi = encode(scene, flat=True).bounds
+    rng = np.random.default_rng(8)
+    how, beside = [], []
+    for step in range(8):
+        kids = scene.root.children
+        plain = [isinstance(c, Primitive) and c.op != "intersect" for c in kids]
+        special = [isinstance(c, Group) if step % 4 < 2 else (isinstance(c, Primitive) and c.op == "intersect")
+                   for c in kids]
+        # a plain primitive with the special one just before it (even steps) or just after it (odd ones)
+        at = [i for i in range(1, len(kids) - 1) if plain[i] and special[i - 1 if step % 2 == 0 else i + 1]]
+        assert at, step
+        i = at[int(rng.integers(len(at)))]
+        beside.append(type(kids[i - 1 if step % 2 == 0 else i + 1]).__name__)
+        if step % 3 == 2:
+            scene.add(Sphere(0.4, position=tuple(rng.uniform(lo + 1, hi - 1))), index=i)
+        else:
+            scene.remove(kids[i])
+        buffers.update(scene)
+        how.append(buffers.last_update)
+        _check(buffers, scene, set(), device)
+    assert how == ["patched"] * 8, how
+    assert beside.count("Group") == 4, beside
