@@ -546,16 +546,23 @@ def test_the_cells_where_a_top_level_item_is_listed_lie_in_its_box_of_cells():
                     assert len(at) == np.prod(hi - lo + 1), (i, x)
 
 
-def test_splices_beside_groups_and_intersections_at_the_top_match_a_full_rebuild():
+def test_splices_beside_groups_and_intersections_at_the_top_match_a_full_rebuild(monkeypatch):
     """Deletes and inserts of one primitive just before and just after top-level groups (opened in the grid)
-    and intersections, where the runs on either side of the place join or part in the cells both list."""
+    and intersections, where the runs on either side of the place join or part in the cells both list. The
+    runs after the place are renumbered on the GPU (in a dispatch of several rows of workgroups here), so
+    that the upload is the cells listed again, not the run table from the first renumbered run on."""
+    from copper.gpu import incremental, scene_buffers
+    monkeypatch.setattr(scene_buffers, "MAX_GROUPS", 5)
+    patches = []
+    real = incremental.patch
+    monkeypatch.setattr(incremental, "patch", lambda *a, **k: patches.append(real(*a, **k)) or patches[-1])
     device = default_device()
     scene = _with_intersections(scenes.build("mixed", 1200, True, (320, 180)))
     buffers = SceneBuffers(device, grid=True)
     buffers.update(scene)
     lo, hi = encode(scene, flat=True).bounds
     rng = np.random.default_rng(8)
-    how, beside = [], []
+    how, beside, uploaded, renumbered = [], [], 0, 0
     for step in range(8):
         kids = scene.root.children
         plain = [isinstance(c, Primitive) and c.op != "intersect" for c in kids]
@@ -572,6 +579,11 @@ def test_splices_beside_groups_and_intersections_at_the_top_match_a_full_rebuild
             scene.remove(kids[i])
         buffers.update(scene)
         how.append(buffers.last_update)
+        what = patches[-1][2]
+        assert what.renumber is not None and what.shift is not None, step  # (this scene's grid: cells gain runs)
+        uploaded += buffers.uploaded
+        renumbered += 4 * (len(buffers.cells.words) - what.renumber.first)  # (what uploading them would take)
         _check(buffers, scene, set(), device)
     assert how == ["patched"] * 8, how
     assert beside.count("Group") == 4, beside
+    assert uploaded < 0.5 * renumbered, (uploaded, renumbered)

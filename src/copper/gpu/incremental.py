@@ -104,10 +104,25 @@ class Shift:
 
 
 @dataclass
+class Renumber:
+    """The runs after a splice's place inside the list, which the GPU can renumber itself instead of taking
+    the run table uploaded from the first of them on (``SceneBuffers``; at 100000 primitives, tens of MB):
+    in the old grid's words ``first .. end`` (runs: a start, an end) a start from ``past`` on and an end
+    beyond it rise by ``add`` (``_renumber``), before any Shift. ``upload``: the same change as a word range
+    of the new grid, with the patch's ranges and shift."""
+
+    first: int
+    end: int
+    past: int
+    add: int
+    upload: tuple[int, int]
+
+
+@dataclass
 class Patch:
     """What a patch changed: the rows of ``program.data`` and the word ranges of ``grid.words`` to upload
-    (half-open ranges; ``grid`` None: the grid was rebuilt whole), with at most one ``shift`` of the old
-    grid's tail to make before they are written."""
+    (half-open ranges; ``grid`` None: the grid was rebuilt whole), with at most one ``renumber`` of the
+    old grid's runs and then one ``shift`` of its tail to make before they are written."""
 
     rows: list[tuple[int, int]]
     words: list[tuple[int, int]] | None
@@ -116,10 +131,15 @@ class Patch:
     # where the scene's field may differ from before: world boxes (lo, hi) outside which every point's
     # distance, colour and id are what they were; None: anywhere (the renderer redraws all of it)
     region: list[tuple[np.ndarray, np.ndarray]] | None = None
+    renumber: Renumber | None = None
 
     def upload_all(self) -> list[tuple[int, int]] | None:
-        """The word ranges with the shift's among them (what to upload where the old grid is not kept)."""
-        return None if self.words is None else self.words + (self.shift.ranges() if self.shift else [])
+        """The word ranges with the renumbering's and the shift's among them (what to upload where the old
+        grid is not kept)."""
+        if self.words is None:
+            return None
+        return (self.words + (self.shift.ranges() if self.shift else [])
+                + ([self.renumber.upload] if self.renumber else []))
 
 
 def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, set[str]]], selected_before,
@@ -145,9 +165,9 @@ def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, se
             return None
         program, cells, more = done
         region = None if spliced.region is None or more.region is None else spliced.region + more.region
-        if more.words == [] and more.shift is None:  # (the splice's shift stands where nothing follows it)
+        if more.words == [] and more.shift is None:  # (the splice's moves stand where nothing follows them)
             return program, cells, Patch(spliced.rows + more.rows, spliced.words, spliced.spliced, spliced.shift,
-                                         region)
+                                         region, spliced.renumber)
         first, then = spliced.upload_all(), more.upload_all()
         words = None if first is None or then is None else first + then
         return program, cells, Patch(spliced.rows + more.rows, words, spliced.spliced, region=region)
@@ -474,11 +494,12 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
         near += [plan.first[listed], plan.last[listed]]
     # every run from past the place on moves with the instructions (a run that ends at the place stops
     # before what was put in; one that ends inside what was taken out lies in a cell listed again below)
-    words = []
+    renumber = None
     if delta and past < count_before:  # (no run ends past the end of the list: an add or delete there)
         moved_run = _renumber(table, past, delta)
         if moved_run is not None:
-            words.append((table_at + 2 * moved_run, len(cells.words)))
+            first_word = table_at + 2 * moved_run
+            renumber = Renumber(first_word, len(cells.words), past, delta, (first_word, len(cells.words)))
     near = [c for c in near if len(c)]
     # (what was taken out and what was put in: plain primitives, none an intersection)
     boxes = [np.concatenate(pair) for pair in zip(out_boxes, (tree.lo[fresh], tree.hi[fresh], tree.k[fresh]))]
@@ -491,10 +512,11 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
         grown = world_grid.regrid(program, cells, *frame, listed, _roomy)
         return grown, Patch(splice.rows, None, splice.spliced), rest
     if near:
-        if words and shift is not None:  # (the runs moved above changed in the tail: it is uploaded)
-            more, shift = more + shift.ranges(), None
-        return cells, Patch(splice.rows, words + more, splice.spliced, shift, _region(plan, *boxes, cleared)), rest
-    return cells, Patch(splice.rows, words, splice.spliced, region=_region(plan, *boxes, None)), rest
+        if renumber is not None:  # (as new words: those before the cells listed again, where they were)
+            box = min([a for a, _ in more if a >= table_at], default=renumber.first)
+            renumber.upload = (min(renumber.first, box), len(cells.words))
+        return cells, Patch(splice.rows, more, splice.spliced, shift, _region(plan, *boxes, cleared), renumber), rest
+    return cells, Patch(splice.rows, [], splice.spliced, region=_region(plan, *boxes, None), renumber=renumber), rest
 
 
 def _listed_box(plan: world_grid.Plan, items, old: int, now: int) -> tuple[np.ndarray, np.ndarray]:

@@ -20,6 +20,7 @@ from .layout import MATERIAL, MATERIAL_BINDINGS
 from .program import CODE, CODE_PUSH, INST_FLOATS, P0, SCENE_BINDINGS, SCENE_INFO, Program, encode
 
 INFO_BYTES = SCENE_INFO.nbytes
+MAX_GROUPS = 65535  # workgroups a dispatch may have along an axis (WebGPU's default limit)
 INSTS_USAGE = wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.UNIFORM
 
 
@@ -63,7 +64,7 @@ class SceneBuffers:
         self.materials = self._reserve(self.materials, 64 * MATERIAL.nbytes, wgpu.BufferUsage.STORAGE)
         self.mods = self._reserve(None, 256, wgpu.BufferUsage.STORAGE)  # the modifier records
         self._tail: wgpu.GPUBuffer | None = None  # where a shift's runs wait (a copy cannot overlap itself)
-        self._shifter = None  # (the pipeline that raises the header's first runs, and its parameters)
+        self._shifter: dict | None = None  # (grid_shift.wgsl's pipelines, by entry point, and their parameters)
         self.uploaded = 0  # bytes of the grid that the last patch wrote (a shift's move stays on the GPU)
         # where the last update changed the scene's field (incremental.Patch.region): world boxes, [] for
         # nowhere, None for anywhere (a full build)
@@ -176,8 +177,8 @@ class SceneBuffers:
             queue.write_buffer(self.grid, 0, cells.words)
             self.uploaded = cells.words.nbytes
         else:
-            if shift is not None:  # the old grid's tail moved first; the ranges then hold what else changed
-                self._shift_tail(shift)
+            if shift is not None or what.renumber is not None:  # (first: the ranges hold what else changed)
+                self._shift_tail(shift, what.renumber)
             self.uploaded = 0
             for a, b in what.words:
                 if min(b, len(cells.words)) > a:
@@ -188,36 +189,50 @@ class SceneBuffers:
         self.program, self.cells = program, cells
         return True
 
-    def _shift_tail(self, shift: incremental.Shift) -> None:
-        """``shift`` made on the GPU, before the patch's ranges are written: the old grid's tail put at its new
-        place (through a scratch buffer: a copy may not overlap itself) and the header's first runs after the
-        splice raised, in place of uploading both (at 100000 primitives, 10 to 30 MB an add)."""
+    def _shift_tail(self, shift: incremental.Shift | None, renumber: incremental.Renumber | None = None) -> None:
+        """``renumber`` and then ``shift`` made on the GPU, before the patch's ranges are written: the runs after
+        a splice's place renumbered in place, the old grid's tail put at its new place (through a scratch
+        buffer: a copy may not overlap itself) and the header's first runs after the splice raised, in place
+        of uploading them (at 100000 primitives, 10 to 30 MB an add at the end, up to 70 MB one inside)."""
         enc = self.device.create_command_encoder()
-        if shift.count:
+        if renumber is not None and renumber.end > renumber.first:
+            groups = -(-(renumber.end - renumber.first) // 256)
+            rows = -(-groups // MAX_GROUPS)
+            self._dispatch(enc, "renumber_runs", (renumber.first, renumber.end, renumber.add, renumber.past),
+                           (-(-groups // rows), rows))
+        if shift is not None and shift.count:
             if self._tail is None or self._tail.size < 4 * shift.count:  # (bound nowhere: no generation)
                 self._tail = self.device.create_buffer(size=1 << (4 * shift.count - 1).bit_length(),
                                                        usage=wgpu.BufferUsage.COPY_SRC | wgpu.BufferUsage.COPY_DST)
             enc.copy_buffer_to_buffer(self.grid, 4 * shift.src, self._tail, 0, 4 * shift.count)
             enc.copy_buffer_to_buffer(self._tail, 0, self.grid, 4 * shift.dst, 4 * shift.count)
-        first, end = shift.cells
-        if end > first:
-            if self._shifter is None:
-                module = shaders.module(self.device, "grid_shift.wgsl")
-                pipeline = self.device.create_compute_pipeline(
-                    layout="auto", compute={"module": module, "entry_point": "raise_first_runs"})
-                params = self.device.create_buffer(size=16, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
-                self._shifter = (pipeline, params)
-            pipeline, params = self._shifter
-            self.device.queue.write_buffer(params, 0, np.array([first, end, shift.add % (1 << 32), 0], np.uint32))
-            group = self.device.create_bind_group(layout=pipeline.get_bind_group_layout(0), entries=[
-                {"binding": 0, "resource": {"buffer": self.grid, "offset": 0, "size": self.grid.size}},
-                {"binding": 1, "resource": {"buffer": params, "offset": 0, "size": 16}}])
-            cp = enc.begin_compute_pass()
-            cp.set_pipeline(pipeline)
-            cp.set_bind_group(0, group)
-            cp.dispatch_workgroups(-(-(end - first) // 256), 1, 1)
-            cp.end()
+        if shift is not None and shift.cells[1] > shift.cells[0]:
+            first, end = shift.cells
+            self._dispatch(enc, "raise_first_runs", (first, end, shift.add, 0), (-(-(end - first) // 256), 1))
         self.device.queue.submit([enc.finish()])
+
+    def _dispatch(self, enc, entry: str, params: tuple[int, int, int, int], groups: tuple[int, int]) -> None:
+        """Record a pass of ``grid_shift.wgsl``'s ``entry`` over the grid with ``params`` (first, end, add,
+        past; add taken modulo 2^32), in ``groups`` workgroups (x, y)."""
+        if self._shifter is None:
+            self._shifter = {}
+        if entry not in self._shifter:  # (a pipeline and a parameter buffer each: both passes may be in one submit)
+            module = shaders.module(self.device, "grid_shift.wgsl")
+            pipeline = self.device.create_compute_pipeline(layout="auto", compute={"module": module,
+                                                                                   "entry_point": entry})
+            buffer = self.device.create_buffer(size=16, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
+            self._shifter[entry] = (pipeline, buffer)
+        pipeline, buffer = self._shifter[entry]
+        first, end, add, past = params
+        self.device.queue.write_buffer(buffer, 0, np.array([first, end, add % (1 << 32), past], np.uint32))
+        group = self.device.create_bind_group(layout=pipeline.get_bind_group_layout(0), entries=[
+            {"binding": 0, "resource": {"buffer": self.grid, "offset": 0, "size": self.grid.size}},
+            {"binding": 1, "resource": {"buffer": buffer, "offset": 0, "size": 16}}])
+        cp = enc.begin_compute_pass()
+        cp.set_pipeline(pipeline)
+        cp.set_bind_group(0, group)
+        cp.dispatch_workgroups(*groups, 1)
+        cp.end()
 
     def _upload(self, program: Program, cells: world_grid.Grid, grids: list, profiles: list) -> None:
         self.insts = self._reserve(self.insts, program.count * INST_FLOATS * 4, INSTS_USAGE)
