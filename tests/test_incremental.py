@@ -504,6 +504,7 @@ def test_runs_after_a_splice_are_renumbered_in_blocks_as_one_pass_would(monkeypa
         got = incremental._renumber(table, past, delta)
         assert table.tobytes() == (want % (1 << 32)).astype(np.uint32).tobytes(), (block, past, delta)
         assert got == (int(moved[0]) if len(moved) else None), (block, past, delta)
+    assert incremental._renumber(np.zeros((0, 2), np.uint32), 5, 1) is None  # (a grid that lists nothing)
 
 
 def _with_intersections(scene):

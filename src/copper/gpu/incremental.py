@@ -35,7 +35,10 @@ half-extents (the typical size after a splice) and every array a splice moves in
 (``ROOM``), so that a splice moves in place what follows the place and nothing before it; a few changed
 nodes are found by the tree's id array, without an index of the whole tree, and the root's children are
 compared with the encoded ones only where the scene's tracker noted that the list changed
-(``Scene.children_window``).
+(``Scene.children_window``). A splice inside the list renumbers every run after its place (``_renumber``,
+a compare and an add over the run table; on the GPU by ``Renumber``, not uploaded), and finds the cells
+where the runs on either side of the place join or part from the boxes of cells of the two items there
+(``_listed_box``), not from the runs.
 
 What is rebuilt
 ---------------
@@ -548,6 +551,8 @@ def _renumber(table: np.ndarray, past: int, delta: int) -> int | None:
     masked loops (numpy's ``where=`` and a broadcast over the two words of a run are each several times
     slower)."""
     words = table.reshape(-1)
+    if not len(words):
+        return None
     block = min(RENUMBER, len(words))
     bounds = np.tile(np.array([past, past + 1], np.uint32), block // 2)  # (a start's bound, an end's)
     moves, raise_by = np.empty(block, bool), np.empty(block, np.uint32)
