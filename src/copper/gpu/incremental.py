@@ -283,7 +283,7 @@ def prepare(program: Program, cells: world_grid.Grid | None = None) -> None:
     tree._all_shown = isinstance(root, Group) and int(tree.count[0]) == len(root.children)
     n = len(tree.nodes)
     moving = [(tree, name) for name, a in vars(tree).items() if isinstance(a, np.ndarray) and len(a) == n
-             and name != "prims"] + [(tree, "prims")]
+              and name != "prims"] + [(tree, "prims")]
     moving += [(items, name) for name, a in vars(items).items() if isinstance(a, np.ndarray)]
     moving.append((program, "data"))
     if cells is not None and cells.plan is not None:
