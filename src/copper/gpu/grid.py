@@ -46,10 +46,13 @@ CELLS_PER_PRIMITIVE = 16  # the grid's budget of cells for each primitive ...
 # At 1 << 18, mixed 100000 folded 599 primitives a pixel (2.6 cells a primitive); at 1 << 20, 252 (1 << 21:
 # 225, for twice the memory and a slower add, whose upload runs from the first changed cell on)
 MAX_CELLS = 1 << 20
-# Small scenes get at least MIN_CELLS cells (1 MB of headers), but none finer than FINEST times the
-# margin's least reach (finer cells list no fewer: a cell lists what comes within the margin of it). On an
-# H200 at 1920x1080, mixed 1000 (64 cells a primitive against 16) drew in 4.14 ms against 4.79.
+# Scenes of MIN_CELLS_FROM primitives or more get at least MIN_CELLS cells (1 MB of headers), but none
+# finer than FINEST times the margin's least reach (finer cells list no fewer: a cell lists what comes
+# within the margin of it). On an H200 at 1920x1080, mixed 1000 (64 cells a primitive against 16) drew in
+# 4.14 ms against 4.79. Fewer primitives keep CELLS_PER_PRIMITIVE: the demo's 16, in groups that cells
+# of half a unit would open, drew 18 % slower on lavapipe with them.
 MIN_CELLS = 1 << 16
+MIN_CELLS_FROM = 100
 FINEST = 0.5
 MAX_DIM = 4096
 SMOOTH_REACH = 1.25  # a smooth op of radius k reaches k beyond its box, and lowers the value by k / 4
@@ -106,10 +109,12 @@ def whole(count: int) -> Grid:
 
 def layout(lo: np.ndarray, hi: np.ndarray, primitives: int, reach: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Cells along each axis and the edges of a cell for a grid over ``lo..hi``: near-cubic cells, about
-    CELLS_PER_PRIMITIVE of them a primitive, at least MIN_CELLS and at most MAX_CELLS, with edges no
-    shorter than FINEST times ``reach`` (the least margin: ``shadow_reach``, or what the caller asks)."""
+    CELLS_PER_PRIMITIVE of them a primitive, at least MIN_CELLS (from MIN_CELLS_FROM primitives on) and at
+    most MAX_CELLS, with edges no shorter than FINEST times ``reach`` (the least margin: ``shadow_reach``,
+    or what the caller asks)."""
     extent = np.maximum(hi - lo, 1e-3)
-    budget = min(MAX_CELLS, max(MIN_CELLS, CELLS_PER_PRIMITIVE * max(primitives, 1)))
+    budget = min(MAX_CELLS, max(MIN_CELLS if primitives >= MIN_CELLS_FROM else 0,
+                                CELLS_PER_PRIMITIVE * max(primitives, 1)))
     side = max((np.prod(extent) / budget) ** (1 / 3), FINEST * reach)
     dims = np.clip(np.ceil(extent / side), 1, MAX_DIM).astype(np.int64)
     return dims, extent / dims
