@@ -465,11 +465,17 @@ def assemble(plan: Plan, counts: np.ndarray, table: np.ndarray, clear: np.ndarra
     else:
         words = np.empty(4 * n_cells + 2 * len(table), dtype=np.uint32)
         words[4 * n_cells:] = table.ravel()
+    _write_header(words, counts, clear)
+    return Grid(words, tuple(int(d) for d in plan.dims), plan.lo, plan.cell, plan.margin, plan)
+
+
+def _write_header(words: np.ndarray, counts: np.ndarray, clear: np.ndarray) -> None:
+    """The first four words a cell of ``words``: first run, run count, clear (float32 bits), 0."""
+    n_cells = len(counts)
     head = words[:4 * n_cells].reshape(n_cells, 4)
     head[:, 0], head[:, 1] = _exclusive_sum(counts), counts
     head[:, 2] = clear.view(np.uint32)
     head[:, 3] = 0
-    return Grid(words, tuple(int(d) for d in plan.dims), plan.lo, plan.cell, plan.margin, plan)
 
 
 # An edit that moves the scene's bounds keeps the grid's cells while they still suit it: the bounds inside
@@ -485,9 +491,9 @@ def reframe(plan: Plan, lo: np.ndarray, hi: np.ndarray, primitives: int, reach: 
             ) -> tuple[np.ndarray, np.ndarray] | None:
     """Where ``plan``'s grid should lie for bounds ``lo .. hi`` holding ``primitives`` (``reach``: layout's):
     (how many cells it grows by below the old first cell along each axis, the new dims), all zero and the
-    old dims where it stays as it is; None where its cells no longer suit (too coarse or too fine against ``layout``'s,
-    or far more than the bounds span, or more than MAX_CELLS and MAX_DIM allow grown): then the grid is
-    laid out again, built whole."""
+    old dims where it stays as it is; None where its cells no longer suit (too coarse or too fine against
+    ``layout``'s, or far more than the bounds span, or more than MAX_CELLS and MAX_DIM allow grown): then
+    the grid is laid out again, built whole."""
     lo, hi = np.asarray(lo, np.float64), np.asarray(hi, np.float64)
     fresh_dims, fresh_cell = layout(lo, hi, primitives, reach)
     ratio = float(np.prod(plan.cell / fresh_cell)) ** (1 / 3)
@@ -540,7 +546,7 @@ def regrid(program: Program, cells: Grid, below: np.ndarray, dims: np.ndarray, r
     parts = [cells.words[4 * n_old:].reshape(-1, 2)]
     counts = np.zeros(n_cells, np.int64)
     src = np.zeros(n_cells, np.int64)  # where each cell's runs begin in the parts, one after another
-    kept = _cell_index(dims, below, old_dims)
+    kept = cell_index(dims, below, old_dims)
     counts[kept], src[kept] = head[:, 1], head[:, 0]
     windows = _new_slabs(below, old_dims, dims)
     if boxes:
@@ -550,7 +556,7 @@ def regrid(program: Program, cells: Grid, below: np.ndarray, dims: np.ndarray, r
     base = len(parts[0])
     for w0, wdims in windows:
         c, table = window_runs(program, p, w0, wdims)
-        at = _cell_index(dims, w0, wdims)
+        at = cell_index(dims, w0, wdims)
         counts[at], src[at] = c, base + _exclusive_sum(c)
         parts.append(table)
         base += len(table)
@@ -566,10 +572,7 @@ def regrid(program: Program, cells: Grid, below: np.ndarray, dims: np.ndarray, r
     seg_a, seg_b = a[heads], np.append(b[heads[1:] - 1], b[-1]) if len(heads) else heads
     n_runs = int(counts.sum())
     words = (alloc or (lambda n: np.empty(n, np.uint32)))(4 * n_cells + 2 * n_runs)
-    head = words[:4 * n_cells].reshape(n_cells, 4)
-    head[:, 0], head[:, 1] = _exclusive_sum(counts), counts
-    head[:, 2] = clearance(p, counts > 0).view(np.uint32)
-    head[:, 3] = 0
+    _write_header(words, counts, clearance(p, counts > 0))
     table = words[4 * n_cells:].reshape(-1, 2)
     at = 0
     part_of = np.searchsorted(starts, seg_a, side="right") - 1
@@ -579,8 +582,9 @@ def regrid(program: Program, cells: Grid, below: np.ndarray, dims: np.ndarray, r
     return Grid(words, tuple(int(d) for d in dims), p.lo, p.cell, p.margin, p)
 
 
-def _cell_index(dims: np.ndarray, w0: np.ndarray, wdims: np.ndarray) -> np.ndarray:
-    """The grid's indices (z fastest) of the box of cells ``w0 .. w0 + wdims - 1``, in the box's order."""
+def cell_index(dims: np.ndarray, w0: np.ndarray, wdims: np.ndarray) -> np.ndarray:
+    """The grid's indices (z fastest) of the box of cells ``w0 .. w0 + wdims - 1``, in the box's order (its
+    z-rows one after another: each row's cells are consecutive in the grid)."""
     x, y, z = (np.arange(int(a), int(a) + int(n)) for a, n in zip(w0, wdims))
     return ((x[:, None, None] * dims[1] + y[None, :, None]) * dims[2] + z[None, None, :]).ravel()
 

@@ -917,10 +917,9 @@ def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.nda
     words = cells.words
     head = words[:4 * n_cells].reshape(n_cells, 4)
     # the box's cells, a z-row of it at a time: each row is consecutive in the grid's cell order
-    xs, ys = np.meshgrid(np.arange(w0[0], w0[0] + wdims[0]), np.arange(w0[1], w0[1] + wdims[1]), indexing="ij")
-    row_first = (xs.ravel() * dims[1] + ys.ravel()) * dims[2] + w0[2]  # the first cell of each row
     nz = int(wdims[2])
-    box_cells = (row_first[:, None] + np.arange(nz)).ravel()
+    box_cells = world_grid.cell_index(dims, w0, wdims)
+    row_first = box_cells[::nz]  # the first cell of each row
     old_counts = head[box_cells, 1].astype(np.int64)
     begin = head[row_first, 0].astype(np.int64)  # where each row's runs begin (a row's cells' are in a row)
     table_at = 4 * n_cells
