@@ -48,6 +48,14 @@ elif [ $PART = j ]; then
   at head 100 scale-10k $K; at head 100 scale-10k-2 $K
   at head 150 mc-100k $B --frames ${F:-20} --scenes mixed,clustered --n ${N:-100000} --floor on --modes copper
   at head 80 cpu python3 benchmarks/bench_edit_cpu.py --n 10000,${N:-100000} --reps 3 --drag 10
+elif [ $PART = m ]; then
+  # the sixth session's first: where an edit's latency goes (benchmarks/edit_breakdown.py), with the GPU's
+  # clocks logged beside it; then the bench's rows at 100000 as they stand
+  (nvidia-smi --query-gpu=timestamp,clocks.sm,clocks.mem,power.draw,utilization.gpu --format=csv -lms 50 > $O/clocks.csv 2>&1 &) ; sleep 1
+  at head 200 breakdown-100k python3 benchmarks/edit_breakdown.py --scene mixed --n ${N:-100000} --size $S --reps 5 --drag 20
+  at head 120 breakdown-10k python3 benchmarks/edit_breakdown.py --scene mixed --n 10000 --size $S --reps 5 --drag 20
+  at head 120 breakdown-clustered-10k python3 benchmarks/edit_breakdown.py --scene clustered --n 10000 --size $S --reps 5 --drag 20 --ways bench,busy
+  pkill -f "nvidia-smi --query-gpu" || true
 elif [ $PART = f ]; then
   # 14: 100000 objects, now and at the session's start; then the CPU side alone on this host
   at head 150 mixed-100k $B --frames ${F:-20} --scenes mixed --n ${N:-100000} --floor on --modes copper --json $O/mixed-100k.json
