@@ -130,6 +130,11 @@ def report(way: str, rows: list[dict]) -> None:
         hows = sorted({f"{row['how']}/{row['grid']}" for row in rs})
         print(f"    {k:>10} x{len(rs):<2} " + "  ".join(parts)
               + f"  partial {share:.2f}  upload {up:.2f} MB  {','.join(hows)}")
+        worst = max(rs, key=lambda row: row["all"])
+        if len(rs) > 1:  # (the slowest frame's own parts, and where it came in the sequence)
+            print(f"    {'':>10} slowest, #{rs.index(worst)}: " + "  ".join(
+                f"{p} {worst[p] * 1e3:.2f}" for p in ("all", "update", "encode", "wait", "gpu") if p in worst)
+                + f"  partial {worst['partial']}  upload {worst['uploaded'] / 1e6:.2f} MB")
 
 
 def main() -> None:
