@@ -127,3 +127,20 @@ def test_window_runs_are_the_cells_lists_by_the_rules(seed):
     assert head[:, 1].tolist() == counts.tolist() and not head[:, 3].any()
     assert head[:, 0].tolist() == (np.cumsum(counts) - counts).tolist()
     assert words[4 * n_cells:].tolist() == table.ravel().tolist()
+
+
+def test_window_runs_under_a_profiler():
+    """A tracer (a profiler's, coverage's) holds references to a frame's locals, so the runs' buffer cannot
+    grow in place: the same runs come out anyway (it raised ValueError from inside numpy before)."""
+    import cProfile
+
+    rng = np.random.default_rng(3)
+    scene = random_scene(rng, n=20, depth=3, stretch=False, planes=0.0, modified=0.0)
+    program = encode(scene, flat=True)
+    plan = grid.plan(program)
+    dims = np.asarray(plan.dims)
+    counts, table = grid.window_runs(program, plan, np.zeros(3, np.int64), dims)
+    assert len(table) > len(counts[counts > 0])  # (shells' runs after the leaves': the buffer must grow)
+    profiler = cProfile.Profile()
+    counts_p, table_p = profiler.runcall(grid.window_runs, program, plan, np.zeros(3, np.int64), dims)
+    assert counts_p.tolist() == counts.tolist() and table_p.tolist() == table.tolist()

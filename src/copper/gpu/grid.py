@@ -367,7 +367,10 @@ def window_runs(program: Program, plan: Plan, w0: np.ndarray, wdims: np.ndarray,
     runs = leaf_keys
     del leaf_keys  # (so that the buffer has one reference and may grow in place: resize checks)
     if more:
-        runs.resize(len(runs) + more)
+        try:
+            runs.resize(len(runs) + more)
+        except ValueError:  # (another reference to it: a tracer's, such as a profiler's or coverage's)
+            runs = np.concatenate([runs, np.empty(more, runs.dtype)])
         at = len(runs) - more
         for k in shell_keys + inter_keys:
             runs[at:at + len(k)] = k
