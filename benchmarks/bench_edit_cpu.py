@@ -64,9 +64,12 @@ def measure(kind: str, n: int, reps: int, drag: int, size) -> dict[str, dict[str
         added = step("add", lambda: scene.add(Sphere(0.5, position=tuple(scene.camera.target))))
         step("delete", lambda added=added: scene.remove(added))
         # the modeler's delete of a selected object, from the middle of the list, and its undo
+        # (none where the top level holds groups alone: the clustered scene's clusters)
         kids = scene.root.children
-        at = next(k for k in range(len(kids) // 2 + 7 * i, len(kids))
-                  if isinstance(kids[k], Primitive) and kids[k].op != "intersect")
+        at = next((k for k in range(len(kids) // 2 + 7 * i, len(kids))
+                   if isinstance(kids[k], Primitive) and kids[k].op != "intersect"), None)
+        if at is None:
+            continue
         inside = kids[at]
         step("delete inside", lambda inside=inside: scene.remove(inside))
         step("add inside", lambda inside=inside, at=at: scene.add(inside, index=at))
@@ -89,6 +92,8 @@ def measure(kind: str, n: int, reps: int, drag: int, size) -> dict[str, dict[str
     scene.remove(ball)
     out = {}
     for name, parts in times.items():
+        if not parts["edit"]:  # (a row the scene has no place for)
+            continue
         total = np.add(parts["edit"], parts["update"])
         out[name] = {"edit": float(np.median(parts["edit"])) * 1e3, "update": float(np.median(parts["update"])) * 1e3,
                      "cpu": float(np.median(total)) * 1e3, "max": float(np.max(total)) * 1e3,

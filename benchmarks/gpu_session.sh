@@ -56,6 +56,17 @@ elif [ $PART = m ]; then
   at head 120 breakdown-10k python3 benchmarks/edit_breakdown.py --scene mixed --n 10000 --size $S --reps 5 --drag 20
   at head 120 breakdown-clustered-10k python3 benchmarks/edit_breakdown.py --scene clustered --n 10000 --size $S --reps 5 --drag 20 --ways bench,busy
   pkill -f "nvidia-smi --query-gpu" || true
+elif [ $PART = n ]; then
+  # the sixth session's second: a grown cell list written after the table's end (head) against the tail
+  # moved (base), edit by edit with the GPU as the bench leaves it and kept busy; then the bench's rows
+  (nvidia-smi --query-gpu=timestamp,clocks.sm,clocks.mem,power.draw,utilization.gpu --format=csv -lms 100 > $O/clocks.csv 2>&1 &) ; sleep 1
+  for w in head base; do
+    at $w 150 breakdown-100k-$w python3 benchmarks/edit_breakdown.py --scene mixed --n ${N:-100000} --size $S --reps 5 --drag 20 --ways bench,busy
+    at $w 100 breakdown-clustered-10k-$w python3 benchmarks/edit_breakdown.py --scene clustered --n 10000 --size $S --reps 5 --drag 20 --ways bench,busy
+  done
+  at head 100 cpu python3 benchmarks/bench_edit_cpu.py --n 10000,${N:-100000} --reps 3 --drag 10
+  at head 150 scale-10k $B --frames ${F:-30} --scenes row,mixed,clustered --n 10000 --floor on --modes copper
+  pkill -f "nvidia-smi --query-gpu" || true
 elif [ $PART = f ]; then
   # 14: 100000 objects, now and at the session's start; then the CPU side alone on this host
   at head 150 mixed-100k $B --frames ${F:-20} --scenes mixed --n ${N:-100000} --floor on --modes copper --json $O/mixed-100k.json

@@ -156,7 +156,8 @@ def test_an_undone_edit_is_patched_bit_for_bit():
         assert buffers.last_update == "patched"
         full = encode(scene, flat=True)
         assert buffers.program.data.tobytes() == full.data.tobytes()
-        assert buffers.cells.words.tobytes() == world_grid.build(full, frame=buffers.cells.frame).words.tobytes()
+        assert world_grid.pack(buffers.cells).tobytes() == world_grid.build(
+            full, frame=buffers.cells.frame).words.tobytes()
 
 
 def test_a_failed_edit_is_undone_and_unsaved_follows_the_history(tmp_path):

@@ -93,11 +93,13 @@ def _check(buffers: SceneBuffers, scene, selected, device) -> None:
         assert incremental._item_of(full).tobytes() == tree._item_of.tobytes()
     for name in ("start", "end", "parent", "group", "lo", "hi", "op", "k", "node"):
         assert getattr(buffers.program.items, name).tobytes() == getattr(full.items, name).tobytes(), name
-    assert buffers.cells.words.tobytes() == cells.words.tobytes()
+    # (the patched words may hold dead runs, left where a cell's list grew: packed, they are the build's)
+    assert world_grid.pack(buffers.cells).tobytes() == cells.words.tobytes()
     assert (buffers.cells.dims, buffers.cells.origin.tobytes()) == (cells.dims, cells.origin.tobytes())
     got = device.queue.read_buffer(buffers.insts, 0, full.data.nbytes) if full.count else b""
     assert bytes(got) == full.data.tobytes()
-    assert bytes(device.queue.read_buffer(buffers.grid, 0, cells.words.nbytes)) == cells.words.tobytes()
+    words = buffers.cells.words
+    assert bytes(device.queue.read_buffer(buffers.grid, 0, words.nbytes)) == words.tobytes()
     mats = materials(full)
     assert bytes(device.queue.read_buffer(buffers.materials, 0, mats.nbytes)) == mats.tobytes()
 
@@ -297,61 +299,72 @@ def test_structural_edits_rebuild():
 
 
 @pytest.mark.parametrize("cap", [1, world_grid.CLEAR_CELLS])
-def test_a_box_of_cells_with_new_run_counts_is_spliced_into_the_words_in_place(cap, monkeypatch):
+def test_a_box_of_cells_with_new_run_counts_is_spliced_without_moving_the_runs_after_it(cap, monkeypatch):
     """incremental._splice against the words packed again cell by cell, for boxes of cells whose runs grow,
-    shrink or both; the words keep their buffer once it has room. (cap: the empty cells a clear distance
-    counts, which is how far from the box they change; at 1 most of the grid lies beyond.)"""
+    shrink or both: a cell whose list grew takes its runs after the table's end, so no run of a cell
+    outside the box moves and the ranges to upload hold the box's cells and runs alone; the runs it leaves
+    are counted dead, and once they outnumber a share of the live ones the words are packed again. The
+    words keep their buffer while it has room. (cap: the empty cells a clear distance counts, which is how
+    far from the box they change; at 1 most of the grid lies beyond.)"""
     from copper.gpu import incremental
     monkeypatch.setattr(world_grid, "CLEAR_CELLS", cap)
+    monkeypatch.setattr(incremental, "DEAD_LEAST", 100)
+    monkeypatch.setattr(incremental, "DEAD_SHARE", 0.0)
     rng = np.random.default_rng(3)
     program = encode(scenes.build("mixed", 300, True, (320, 180)), flat=True)
     cells = world_grid.build(program)
     plan, dims = cells.plan, cells.plan.dims
     n_cells = int(np.prod(dims))
     buffers = set()
-    shifted = uploaded = 0
-    for trial in range(8):
+    uploaded, packed, grown = 0, 0, 0
+    for trial in range(24):
         head = cells.words[:4 * n_cells].reshape(n_cells, 4).astype(np.int64)
-        runs = cells.words[4 * n_cells:].reshape(-1, 2).copy()  # (the splice moves them in place)
+        runs = cells.words[4 * n_cells:].reshape(-1, 2).copy()  # (the splice writes them in place)
         old = [runs[head[c, 0]:head[c, 0] + head[c, 1]] for c in range(n_cells)]
         w0 = rng.integers(0, dims)
         wdims = np.minimum(rng.integers(1, 4, 3), dims - w0)
         counts = rng.integers(0, 5, int(np.prod(wdims))) * (trial % 3 != 0)  # (every third: all emptied)
         table = rng.integers(0, program.count, (int(counts.sum()), 2)).astype(np.uint32)
         box = np.stack(np.meshgrid(*(np.arange(a, a + w) for a, w in zip(w0, wdims)), indexing="ij"), -1).reshape(-1, 3)
-        new = dict(zip(np.ravel_multi_index(box.T, tuple(dims)).tolist(), np.split(table, np.cumsum(counts)[:-1])))
+        in_box = np.ravel_multi_index(box.T, tuple(dims))
+        new = dict(zip(in_box.tolist(), np.split(table, np.cumsum(counts)[:-1])))
         lists = [new.get(c, old[c]) for c in range(n_cells)]
-        before = cells.words.copy()
-        got, shift, cleared = incremental._splice(cells, w0, wdims, counts, table)
+        before, dead_before = cells.words.copy(), cells.dead
+        got, cleared = incremental._splice(cells, w0, wdims, counts, table)
         buffers.add(cells.words.base.ctypes.data if cells.words.base is not None else None)
         n = np.array([len(x) for x in lists])
         want_head = np.stack([np.cumsum(n) - n, n, world_grid.clearance(plan, n > 0).view(np.uint32),
                               np.zeros_like(n)], axis=1).astype(np.uint32)
         want = np.concatenate([want_head.ravel(), np.concatenate(lists).ravel().astype(np.uint32)])
-        assert cells.words.tobytes() == want.tobytes(), trial
+        assert world_grid.pack(cells).tobytes() == want.tobytes(), trial
+        now = cells.words[:4 * n_cells].reshape(n_cells, 4)
+        live = int(now[:, 1].astype(np.int64).sum())
+        assert (len(cells.words) - 4 * n_cells) // 2 == live + cells.dead, trial  # (every run live or dead)
+        if cells.dead == 0 and dead_before:  # packed again: the build's words, uploaded whole
+            assert cells.words.tobytes() == want.tobytes() and got == [(0, len(want))], trial
+            packed += 1
+        else:
+            outside = np.setdiff1d(np.arange(n_cells), in_box)
+            assert (now[outside, :2] == head[outside, :2]).all(), trial  # (no cell outside the box moved)
+            grown += int(len(cells.words) > len(before))
         # the box of cells whose clear distance changed (where the pixels may change: Patch.region)
         at = np.stack(np.unravel_index(np.flatnonzero(head[:, 2] != want_head[:, 2]), tuple(dims)), axis=1)
         if len(at):
             assert cleared is not None and (cleared[0] == at.min(axis=0)).all() and (cleared[1] == at.max(axis=0)).all()
         else:
             assert cleared is None
-        assert got and all(0 <= a <= b <= len(want) for a, b in got)
-        # what the GPU does with it (SceneBuffers): the old words, their tail shifted, the ranges written
-        gpu = np.zeros(max(len(before), len(want)), np.uint32)
-        gpu[:len(before)] = before
-        if shift is not None:
-            tail = before[shift.src:shift.src + shift.count].copy()
-            gpu[shift.dst:shift.dst + shift.count] = tail
-            first, end = shift.cells
-            gpu[4 * first:4 * end:4] += np.uint32(shift.add % (1 << 32))
-            shifted += 1
+        assert all(0 <= a < b <= len(cells.words) for a, b in got)
+        # what the GPU does with it (SceneBuffers): the old words, the ranges written
+        gpu = np.zeros(len(cells.words), np.uint32)
+        gpu[:min(len(before), len(gpu))] = before[:len(gpu)]
         for a, b in got:
-            gpu[a:b] = want[a:b]
-        assert gpu[:len(want)].tobytes() == want.tobytes(), trial
+            gpu[a:b] = cells.words[a:b]
+        assert gpu.tobytes() == cells.words.tobytes(), trial
         uploaded += sum(b - a for a, b in got)
-    assert len(buffers) <= 3, buffers  # (grown with room: not a new buffer at every splice)
-    # the tails moved on the GPU: the ranges hold the boxes' cells and runs, not every word after them
-    assert shifted >= 3 and uploaded < 0.5 * 8 * len(cells.words), (shifted, uploaded, len(cells.words))
+    assert len(buffers) <= 3 + packed, buffers  # (grown with room: a new buffer where packed, not at every splice)
+    assert packed >= 1 and grown >= 4, (packed, grown, cells.dead, len(cells.words))
+    # the ranges hold the boxes' cells and runs (and the packed words once), not the runs after them
+    assert uploaded < (packed + 1) * len(cells.words) + 0.1 * 24 * len(cells.words), uploaded
 
 
 PARTIAL_SIZE = (128, 72)
@@ -581,7 +594,7 @@ def test_splices_beside_groups_and_intersections_at_the_top_match_a_full_rebuild
         buffers.update(scene)
         how.append(buffers.last_update)
         what = patches[-1][2]
-        assert what.renumber is not None and what.shift is not None, step  # (this scene's grid: cells gain runs)
+        assert what.renumber is not None, step
         uploaded += buffers.uploaded
         renumbered += 4 * (len(buffers.cells.words) - what.renumber.first)  # (what uploading them would take)
         _check(buffers, scene, set(), device)

@@ -118,7 +118,8 @@ def test_edits_in_or_of_modified_nodes_rebuild_and_others_patch_bit_for_bit():
         full = encode(scene, flat=True)
         assert buffers.program.data.tobytes() == full.data.tobytes()
         assert buffers.program.modifiers.tobytes() == full.modifiers.tobytes()
-        assert buffers.cells.words.tobytes() == world_grid.build(full, frame=buffers.cells.frame).words.tobytes()
+        assert world_grid.pack(buffers.cells).tobytes() == world_grid.build(
+            full, frame=buffers.cells.frame).words.tobytes()
     buffers.update(scene, {twisted.children[0].id})  # selecting inside a modified node: rebuilt too
     assert buffers.last_update == "built"
 

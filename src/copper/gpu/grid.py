@@ -70,6 +70,9 @@ class Grid:
     cell: np.ndarray  # the edge lengths of a cell
     margin: float = FAR  # world units: the fold is exact where it lies within this of the surface
     plan: Plan | None = None  # how the items are listed (what copper.gpu.incremental patches)
+    # runs of the table that no cell points to (a patch writes a cell's grown list after the last run
+    # instead of moving every run after it: copper.gpu.incremental._splice); ``pack`` leaves none
+    dead: int = 0
 
     @property
     def cells(self) -> int:
@@ -563,8 +566,33 @@ def regrid(program: Program, cells: Grid, below: np.ndarray, dims: np.ndarray, r
         counts[at], src[at] = c, base + _exclusive_sum(c)
         parts.append(table)
         base += len(table)
-    # the runs in the new cells' order: consecutive cells whose runs lie one after another in one part are
-    # one slice (an old z-row or x-slab, a window's cells), copied once into the words
+    # (the runs in the new cells' order, packed: the old grid's dead runs are left behind)
+    n_runs = int(counts.sum())
+    words = (alloc or (lambda n: np.empty(n, np.uint32)))(4 * n_cells + 2 * n_runs)
+    _write_header(words, counts, clearance(p, counts > 0))
+    _copy_runs(words[4 * n_cells:].reshape(-1, 2), parts, src, counts)
+    return Grid(words, tuple(int(d) for d in dims), p.lo, p.cell, p.margin, p)
+
+
+def pack(cells: Grid, alloc=None) -> np.ndarray:
+    """The words of ``cells`` with every cell's runs one after another in the cells' order and no dead
+    runs (``Grid.dead``): bit for bit what ``build`` gives over the same cells, where a patch's left the
+    runs of the cells it listed again after the table's end. ``alloc`` as regrid's."""
+    n_cells = cells.cells
+    head = cells.words[:4 * n_cells].reshape(n_cells, 4)
+    counts = head[:, 1].astype(np.int64)
+    words = (alloc or (lambda n: np.empty(n, np.uint32)))(4 * n_cells + 2 * int(counts.sum()))
+    out_head = words[:4 * n_cells].reshape(n_cells, 4)
+    out_head[:, 0], out_head[:, 1], out_head[:, 2], out_head[:, 3] = _exclusive_sum(counts), counts, head[:, 2], 0
+    _copy_runs(words[4 * n_cells:].reshape(-1, 2), [cells.words[4 * n_cells:].reshape(-1, 2)],
+               head[:, 0].astype(np.int64), counts)
+    return words
+
+
+def _copy_runs(table: np.ndarray, parts: list[np.ndarray], src: np.ndarray, counts: np.ndarray) -> None:
+    """Fill ``table`` with each cell's ``counts`` runs, in the cells' order, from ``src`` in ``parts``
+    (tables of runs, indexed one after another). Consecutive cells whose runs lie one after another in
+    one part are one slice (an old z-row or x-slab, a window's cells), copied once."""
     starts = np.concatenate([[0], np.cumsum([len(t) for t in parts])])
     listed = np.flatnonzero(counts)
     a, b = src[listed], src[listed] + counts[listed]
@@ -573,16 +601,11 @@ def regrid(program: Program, cells: Grid, below: np.ndarray, dims: np.ndarray, r
         starts, a[:-1], side="right"))
     heads = np.flatnonzero(cut)
     seg_a, seg_b = a[heads], np.append(b[heads[1:] - 1], b[-1]) if len(heads) else heads
-    n_runs = int(counts.sum())
-    words = (alloc or (lambda n: np.empty(n, np.uint32)))(4 * n_cells + 2 * n_runs)
-    _write_header(words, counts, clearance(p, counts > 0))
-    table = words[4 * n_cells:].reshape(-1, 2)
     at = 0
     part_of = np.searchsorted(starts, seg_a, side="right") - 1
     for i, j, k in zip(seg_a.tolist(), seg_b.tolist(), part_of.tolist()):
         table[at:at + j - i] = parts[k][i - starts[k]:j - starts[k]]
         at += j - i
-    return Grid(words, tuple(int(d) for d in dims), p.lo, p.cell, p.margin, p)
 
 
 def cell_index(dims: np.ndarray, w0: np.ndarray, wdims: np.ndarray) -> np.ndarray:

@@ -10,14 +10,15 @@ A change of a node's fields (transform, sizes, a profile, colour, op, k, id) or 
 arrays for the nodes it reaches (a group's transform reaches its whole subtree), refolds the boxes of their
 groups up to the root, and writes their instructions again with the encoder's own ``_fill``. The grid lists
 a cell's runs from what reaches that cell alone, so only the box of cells that the changed items' old and
-new reaches cover is listed again (``grid.window_runs``) and spliced into the words.
+new reaches cover is listed again (``grid.window_runs``) and spliced into the words: a cell whose list
+grew takes its runs after the table's end, so that no run after it moves (``_splice``).
 
 Primitives put into or taken out of the root group's children (an add, a delete, a paste of a few, a
 primitive shown or hidden there: at most MAX_SPLICE of them in one place of the list) are spliced in: the
 tree's arrays, the instructions and the items take the new rows and shift the rest (a PUSH's jump with
-it), the root's box is folded again, and the grid's runs shift by the count too, but for the cells that
-the primitives reach or where the instructions on either side of the place meet (their runs join or
-part), which are listed again.
+it), the root's box is folded again, and the grid's runs after the place are renumbered by the count too,
+but for the cells that the primitives reach or where the instructions on either side of the place meet
+(their runs join or part), which are listed again.
 
 Where an edit moves the scene's bounds, the grid keeps its cells while they hold the bounds and suit
 them (``grid.reframe``); where the bounds leave them (an object dragged or added out of the scene), the
@@ -90,29 +91,12 @@ STRUCTURE = frozenset({"children", "visible"})
 
 
 @dataclass
-class Shift:
-    """A splice's tail, which the GPU can move itself instead of taking it uploaded (``SceneBuffers``): the
-    old grid's words ``src .. src + count`` (the runs after the splice's cells) moved to ``dst``, and the
-    header's first runs of cells ``cells[0] .. cells[1]`` (those after the splice's) raised by ``add``."""
-
-    src: int
-    dst: int
-    count: int
-    cells: tuple[int, int]
-    add: int
-
-    def ranges(self) -> list[tuple[int, int]]:
-        """The same change as word ranges of the new grid to upload."""
-        return [(self.dst, self.dst + self.count), (4 * self.cells[0], 4 * self.cells[1])]
-
-
-@dataclass
 class Renumber:
     """The runs after a splice's place inside the list, which the GPU can renumber itself instead of taking
     the run table uploaded from the first of them on (``SceneBuffers``; at 100000 primitives, tens of MB):
     in the old grid's words ``first .. end`` (runs: a start, an end) a start from ``past`` on and an end
-    beyond it rise by ``add`` (``_renumber``), before any Shift. ``upload``: the same change as a word range
-    of the new grid, with the patch's ranges and shift."""
+    beyond it rise by ``add`` (``_renumber``), before the patch's ranges are written. ``upload``: the same
+    change as a word range of the new grid, with the patch's ranges."""
 
     first: int
     end: int
@@ -125,24 +109,22 @@ class Renumber:
 class Patch:
     """What a patch changed: the rows of ``program.data`` and the word ranges of ``grid.words`` to upload
     (half-open ranges; ``grid`` None: the grid was rebuilt whole), with at most one ``renumber`` of the
-    old grid's runs and then one ``shift`` of its tail to make before they are written."""
+    old grid's runs to make before they are written."""
 
     rows: list[tuple[int, int]]
     words: list[tuple[int, int]] | None
     spliced: tuple[int, int, int] | None = None  # rows (at, taken out, put in) where instructions moved
-    shift: Shift | None = None
     # where the scene's field may differ from before: world boxes (lo, hi) outside which every point's
     # distance, colour and id are what they were; None: anywhere (the renderer redraws all of it)
     region: list[tuple[np.ndarray, np.ndarray]] | None = None
     renumber: Renumber | None = None
 
     def upload_all(self) -> list[tuple[int, int]] | None:
-        """The word ranges with the renumbering's and the shift's among them (what to upload where the old
-        grid is not kept)."""
+        """The word ranges with the renumbering's among them (what to upload where the old grid is not
+        kept)."""
         if self.words is None:
             return None
-        return (self.words + (self.shift.ranges() if self.shift else [])
-                + ([self.renumber.upload] if self.renumber else []))
+        return self.words + ([self.renumber.upload] if self.renumber else [])
 
 
 def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, set[str]]], selected_before,
@@ -168,9 +150,9 @@ def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, se
             return None
         program, cells, more = done
         region = None if spliced.region is None or more.region is None else spliced.region + more.region
-        if more.words == [] and more.shift is None:  # (the splice's moves stand where nothing follows them)
-            return program, cells, Patch(spliced.rows + more.rows, spliced.words, spliced.spliced, spliced.shift,
-                                         region, spliced.renumber)
+        if more.words == []:  # (the splice's renumbering stands where nothing follows it)
+            return program, cells, Patch(spliced.rows + more.rows, spliced.words, spliced.spliced, region,
+                                         spliced.renumber)
         first, then = spliced.upload_all(), more.upload_all()
         words = None if first is None or then is None else first + then
         return program, cells, Patch(spliced.rows + more.rows, words, spliced.spliced, region=region)
@@ -242,8 +224,8 @@ def patch(program: Program, cells: world_grid.Grid, changes: list[tuple[Node, se
     if (parent >= 0).all():
         now = (items.lo[touched], items.hi[touched], items.k[touched])
         boxes = [np.concatenate(v) for v in zip(old_boxes, now, (items.lo[parent], items.hi[parent], items.k[parent]))]
-        region = _region(cells.plan, *boxes, done[2])
-    return program, cells, Patch(ranges, done[0], shift=done[1], region=region)
+        region = _region(cells.plan, *boxes, done[1])
+    return program, cells, Patch(ranges, done[0], region=region)
 
 
 FAR_OUT = 1e20  # world units: a region's side on the grid's edge, whose cells hold every point beyond it
@@ -459,8 +441,8 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
     if not use_grid:
         return world_grid.whole(program.count), Patch(splice.rows, None, splice.spliced), rest
 
-    # the grid: rebuilt where its layout moves; else its runs shift, and the cells near the place are
-    # listed again
+    # the grid: rebuilt where its layout moves; else its runs are renumbered, and the cells near the place
+    # are listed again
     plan = cells.plan
     frame = _frame(plan, program, None, exact_within)
     if frame is None:
@@ -510,7 +492,7 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
         corners = np.concatenate(near)
         w0, w1 = corners.min(axis=0), corners.max(axis=0)
         counts, runs = world_grid.window_runs(program, plan, w0, w1 - w0 + 1)
-        more, shift, cleared = _splice(cells, w0, w1 - w0 + 1, counts, runs)
+        more, cleared = _splice(cells, w0, w1 - w0 + 1, counts, runs)
     if frame is not KEEP:  # the bounds left the grid: it grows (and is uploaded whole)
         grown = world_grid.regrid(program, cells, *frame, listed, _roomy)
         return grown, Patch(splice.rows, None, splice.spliced), rest
@@ -518,7 +500,7 @@ def _splice_root(program: Program, cells: world_grid.Grid, changes, selected, us
         if renumber is not None:  # (as new words: those before the cells listed again, where they were)
             box = min([a for a, _ in more if a >= table_at], default=renumber.first)
             renumber.upload = (min(renumber.first, box), len(cells.words))
-        return cells, Patch(splice.rows, more, splice.spliced, shift, _region(plan, *boxes, cleared), renumber), rest
+        return cells, Patch(splice.rows, more, splice.spliced, _region(plan, *boxes, cleared), renumber), rest
     return cells, Patch(splice.rows, [], splice.spliced, region=_region(plan, *boxes, None), renumber=renumber), rest
 
 
@@ -877,10 +859,10 @@ def _frame(plan: world_grid.Plan | None, program: Program, bounds_before, exact_
 
 
 def _patch_grid(program: Program, cells: world_grid.Grid, touched: np.ndarray, old_op
-                ) -> tuple[list, Shift | None, tuple | None] | None:
+                ) -> tuple[list, tuple | None] | None:
     """List again the box of cells that items ``touched`` reached before or reach now (their ops were
-    ``old_op``), splicing it into ``cells`` (in place); the word ranges that changed, the tail's shift
-    and the cells filled or emptied (``_splice``), or None to rebuild."""
+    ``old_op``), splicing it into ``cells`` (in place); the word ranges that changed and the cells whose
+    clear distances changed (``_splice``), or None to rebuild."""
     plan, items = cells.plan, program.items
     leaf, empty = world_grid.leaves(items, plan.cell, touched)
     inter = world_grid.INTERSECT
@@ -894,7 +876,7 @@ def _patch_grid(program: Program, cells: world_grid.Grid, touched: np.ndarray, o
         new_first[listed], new_last[listed] = world_grid.reach(items, touched[listed], plan)
     same = (was == listed) & ~(listed & ((old_first != new_first) | (old_last != new_last)).any(axis=1))
     if same.all():
-        return [], None, None
+        return [], None
     lows = np.concatenate([old_first[was & ~same], new_first[listed & ~same]])
     highs = np.concatenate([old_last[was & ~same], new_last[listed & ~same]])
     plan.listed[touched] = listed
@@ -905,91 +887,87 @@ def _patch_grid(program: Program, cells: world_grid.Grid, touched: np.ndarray, o
     return _splice(cells, w0, wdims, counts, table)
 
 
-def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.ndarray
-            ) -> tuple[list, Shift | None, tuple | None]:
-    """Put the runs of the box of cells ``w0 .. w0 + wdims - 1`` in ``cells.words``: the ranges changed
-    up to the end of the box's last row, how the rest moved (a Shift; None: it did not, or it is among
-    the ranges) and the box of cells (first, last) whose clear distances changed (None: none did), which
-    a cell filled or emptied changes within CLEAR_CELLS of it."""
+def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.ndarray) -> tuple[list, tuple | None]:
+    """Put the runs of the box of cells ``w0 .. w0 + wdims - 1`` (``counts`` a cell in the box's order,
+    ``table`` their runs) in ``cells.words``: the word ranges that changed and the box of cells (first,
+    last) whose clear distances changed (None: none did), which a cell filled or emptied changes within
+    CLEAR_CELLS of it.
+
+    A cell whose runs are no more than before keeps their place; one with more has them written after
+    the table's last run, its header pointing there, and the runs it leaves are dead (``Grid.dead``). So
+    no run after the box moves: at 100000 primitives that was half the table (tens of MB) moved on the
+    CPU and on the GPU whenever an edit changed a cell's count. Once the dead runs outnumber
+    DEAD_SHARE of the live ones the words are packed again (``grid.pack``) and uploaded whole."""
     plan = cells.plan
-    dims = plan.dims
-    n_cells = int(np.prod(dims))
-    words = cells.words
-    head = words[:4 * n_cells].reshape(n_cells, 4)
-    # the box's cells, a z-row of it at a time: each row is consecutive in the grid's cell order
-    nz = int(wdims[2])
-    box_cells = world_grid.cell_index(dims, w0, wdims)
-    row_first = box_cells[::nz]  # the first cell of each row
-    old_counts = head[box_cells, 1].astype(np.int64)
-    begin = head[row_first, 0].astype(np.int64)  # where each row's runs begin (a row's cells' are in a row)
+    n_cells = int(np.prod(plan.dims))
     table_at = 4 * n_cells
-    changed: list[tuple[int, int]] = []
-    per_row = counts.reshape(-1, nz).sum(axis=1)
-    at = np.concatenate([[0], np.cumsum(per_row)])
-    if np.array_equal(old_counts, counts):
-        # the same number of runs in every cell: each row's runs go where its old ones were
-        for r in range(len(row_first)):
-            if per_row[r]:
-                lo = table_at + 2 * int(begin[r])
-                new = table[at[r]:at[r + 1]].ravel()
-                if not np.array_equal(words[lo:lo + len(new)], new):
-                    words[lo:lo + len(new)] = new
-                    changed.append((lo, lo + len(new)))
-        return changed, None, None
-    # the rows' runs change in number: the runs between and after them move (in place, where the words'
-    # buffer has room; runs are two words) and the header's first runs after each row by as much
-    n_runs = (len(words) - table_at) // 2
-    end = begin + old_counts.reshape(-1, nz).sum(axis=1)
-    shift = np.cumsum(per_row - (end - begin))  # how far the runs after each row move
-    length = table_at + 2 * (n_runs + int(shift[-1]))
-    out = _room(words, length)
-    seg_end = np.concatenate([begin[1:], [n_runs]])  # the runs between row r and the next: end[r]..seg_end[r]
-    moves = [(int(end[r]), int(seg_end[r]), int(shift[r])) for r in range(len(row_first))]
-    # (runs moved right go last first, those moved left first first: none overwrites one still to move)
-    for a, b, d in [m for m in reversed(moves) if m[2] > 0] + [m for m in moves if m[2] < 0]:
-        if b > a:
-            _move(out, table_at + 2 * a, table_at + 2 * (a + d), 2 * (b - a))
+    words = cells.words
+    n_runs = (len(words) - table_at) // 2  # (the live and the dead)
+    box_cells = world_grid.cell_index(plan.dims, w0, wdims)
+    head = words[:table_at].reshape(n_cells, 4)
+    counts = np.asarray(counts, np.int64)
+    old_counts = head[box_cells, 1].astype(np.int64)
+    first = head[box_cells, 0].astype(np.int64)
+    grows = counts > old_counts
+    added = int(counts[grows].sum())
+    first[grows] = n_runs + _exclusive(counts * grows)[grows]
+    out = _room(words, len(words) + 2 * added) if added else words
+    runs = out[table_at:].reshape(-1, 2)
+    at = np.repeat(first - _exclusive(counts), counts) + np.arange(len(table))  # (each new run's place)
+    kept = at < n_runs
+    differ = np.ones(len(table), bool)
+    differ[kept] = (runs[at[kept]] != table[kept]).any(axis=1)
+    runs[at] = table
     head = out[:table_at].reshape(n_cells, 4)
-    row_next = np.concatenate([row_first[1:], [n_cells]])
-    for r in range(len(row_first)):
-        c0, new_begin = int(row_first[r]), int(begin[r]) + (int(shift[r - 1]) if r else 0)
-        if per_row[r]:
-            lo = table_at + 2 * new_begin
-            out[lo:lo + 2 * int(per_row[r])] = table[at[r]:at[r + 1]].ravel()
-        row_counts = counts[r * nz:(r + 1) * nz]
-        head[c0:c0 + nz, 1] = row_counts
-        head[c0:c0 + nz, 0] = new_begin + np.cumsum(row_counts) - row_counts
-        if shift[r]:  # (unsigned sums wrap around: adding this subtracts a negative shift)
-            np.add(head[c0 + nz:row_next[r], 0], np.uint32(int(shift[r]) % (1 << 32)),
-                   out=head[c0 + nz:row_next[r], 0])
-    first_cell = int(row_first[0])
-    first_word = 4 * first_cell
+    moved = (head[box_cells, 0] != first) | (old_counts != counts)
+    head[box_cells, 0], head[box_cells, 1] = first, counts
     cells.words = out
-    # past the box's last row the runs moved by the last shift and the header's first runs rose by as much
-    tail_cell, tail_run, d = int(row_next[-1]), int(end[-1]), int(shift[-1])
-    moved = Shift(table_at + 2 * tail_run, table_at + 2 * (tail_run + d), 2 * (n_runs - tail_run),
-                  (int(row_first[-1]) + nz, tail_cell), d)
-    changed = [(table_at + 2 * int(begin[0]), moved.dst)]
-    last_word = 4 * moved.cells[0]
+    cells.dead += int(old_counts.sum() - counts[~grows].sum())
+    changed = _word_ranges(4 * box_cells[moved], 4) + _word_ranges(table_at + 2 * at[differ], 2)
     cleared = None
     if not np.array_equal(old_counts > 0, counts > 0):  # cells emptied or filled: the clear distances
         listed = head[:, 1] > 0
         n_listed, n_box = int(listed.sum()), int((counts > 0).sum())
-        grid_head = head.reshape(*(int(v) for v in dims), 4)
+        grid_head = head.reshape(*(int(v) for v in plan.dims), 4)
         if n_listed == 0 or (n_listed == n_box and not (old_counts > 0).any()):  # (none listed: FAR)
-            c0, c1, clear = np.zeros(3, np.int64), dims - 1, world_grid.clearance(plan, listed).reshape(tuple(dims))
-            first_word, last_word = 0, table_at
-        else:  # near them (grid.clearance_near), in the header's range
+            c0, c1 = np.zeros(3, np.int64), plan.dims - 1
+            clear = world_grid.clearance(plan, listed).reshape(tuple(plan.dims))
+        else:  # near them (grid.clearance_near)
             c0, c1, clear = world_grid.clearance_near(plan, listed, w0, w0 + wdims - 1)
-            first_word = min(first_word, 4 * int(np.ravel_multi_index(tuple(c0), tuple(dims))))
-            last_word = max(last_word, 4 * (int(np.ravel_multi_index(tuple(c1), tuple(dims))) + 1))
         view = grid_head[c0[0]:c1[0] + 1, c0[1]:c1[1] + 1, c0[2]:c1[2] + 1, 2]
         moved_clear = np.argwhere(view != clear.view(np.uint32))
         if len(moved_clear):  # (the cells whose clear distance changed)
             cleared = (moved_clear.min(axis=0) + c0, moved_clear.max(axis=0) + c0)
+            at_cells = np.ravel_multi_index(tuple((moved_clear + c0).T), tuple(plan.dims))
+            changed += _word_ranges(4 * np.sort(at_cells), 4)
         view[...] = clear.view(np.uint32)
-    changed.append((first_word, last_word))
-    return changed, moved if d else None, cleared  # (no shift: nothing past the box moved)
+    live = (len(cells.words) - table_at) // 2 - cells.dead
+    if cells.dead > max(DEAD_LEAST, DEAD_SHARE * live):  # (rarely: a few thousand edits at 100000)
+        packed = world_grid.pack(cells, _roomy)
+        cells.words, cells.dead = packed, 0
+        return [(0, len(packed))], cleared
+    return changed, cleared
+
+
+DEAD_SHARE = 1 / 4  # the dead runs of a grid's table (Grid.dead) at most this share of its live ones ...
+DEAD_LEAST = 1 << 16  # ... or this many, before _splice packs it
+GAP = 64  # words between two changed ranges below which they are uploaded as one
+
+
+def _exclusive(counts: np.ndarray) -> np.ndarray:
+    return np.cumsum(counts) - counts
+
+
+def _word_ranges(starts: np.ndarray, size: int) -> list[tuple[int, int]]:
+    """Half-open word ranges covering the items of ``size`` words at the sorted ``starts``, those less
+    than GAP words apart in one."""
+    if not len(starts):
+        return []
+    starts = np.sort(starts)
+    cut = np.flatnonzero(np.diff(starts) > size + GAP)
+    lo = starts[np.concatenate([[0], cut + 1])]
+    hi = starts[np.concatenate([cut, [len(starts) - 1]])] + size
+    return list(zip(lo.tolist(), hi.tolist()))
 
 
 ROOM = 1.25  # arrays that a splice moved keep this much room to grow in place

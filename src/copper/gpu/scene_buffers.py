@@ -63,9 +63,8 @@ class SceneBuffers:
         self._profiles: list | None = None  # the profiles in that buffer (None: not written yet)
         self.materials = self._reserve(self.materials, 64 * MATERIAL.nbytes, wgpu.BufferUsage.STORAGE)
         self.mods = self._reserve(None, 256, wgpu.BufferUsage.STORAGE)  # the modifier records
-        self._tail: wgpu.GPUBuffer | None = None  # where a shift's runs wait (a copy cannot overlap itself)
-        self._shifter: dict | None = None  # (grid_shift.wgsl's pipelines, by entry point, and their parameters)
-        self.uploaded = 0  # bytes of the grid that the last patch wrote (a shift's move stays on the GPU)
+        self._renumberer: tuple | None = None  # (grid_renumber.wgsl's pipeline and its parameters)
+        self.uploaded = 0  # bytes of the grid that the last patch wrote (a renumbering stays on the GPU)
         # where the last update changed the scene's field (incremental.Patch.region): world boxes, [] for
         # nowhere, None for anywhere (a full build)
         self.last_region: list | None = None
@@ -145,7 +144,6 @@ class SceneBuffers:
             program, what.rows, PROFILE_CODES) else []
         self.last_grid = "patched" if what.words is not None else "built"
         self.last_region = what.region  # (None where the grid was built whole)
-        shift = what.shift
         # (a grid built or grown whole is uploaded whole; the instructions and materials still by rows)
         grid_whole = what.words is None or cells.words.nbytes > self.grid.size
         if (program.count * INST_FLOATS * 4 > self.insts.size
@@ -177,8 +175,8 @@ class SceneBuffers:
             queue.write_buffer(self.grid, 0, cells.words)
             self.uploaded = cells.words.nbytes
         else:
-            if shift is not None or what.renumber is not None:  # (first: the ranges hold what else changed)
-                self._shift_tail(shift, what.renumber)
+            if what.renumber is not None:  # (first: the ranges hold what else changed)
+                self._renumber_runs(what.renumber)
             self.uploaded = 0
             for a, b in what.words:
                 if min(b, len(cells.words)) > a:
@@ -189,50 +187,33 @@ class SceneBuffers:
         self.program, self.cells = program, cells
         return True
 
-    def _shift_tail(self, shift: incremental.Shift | None, renumber: incremental.Renumber | None = None) -> None:
-        """``renumber`` and then ``shift`` made on the GPU, before the patch's ranges are written: the runs after
-        a splice's place renumbered in place, the old grid's tail put at its new place (through a scratch
-        buffer: a copy may not overlap itself) and the header's first runs after the splice raised, in place
-        of uploading them (at 100000 primitives, 10 to 30 MB an add at the end, up to 70 MB one inside)."""
-        enc = self.device.create_command_encoder()
-        if renumber is not None and renumber.end > renumber.first:
-            groups = -(-(renumber.end - renumber.first) // 256)
-            rows = -(-groups // MAX_GROUPS)
-            self._dispatch(enc, "renumber_runs", (renumber.first, renumber.end, renumber.add, renumber.past),
-                           (-(-groups // rows), rows))
-        if shift is not None and shift.count:
-            if self._tail is None or self._tail.size < 4 * shift.count:  # (bound nowhere: no generation)
-                self._tail = self.device.create_buffer(size=1 << (4 * shift.count - 1).bit_length(),
-                                                       usage=wgpu.BufferUsage.COPY_SRC | wgpu.BufferUsage.COPY_DST)
-            enc.copy_buffer_to_buffer(self.grid, 4 * shift.src, self._tail, 0, 4 * shift.count)
-            enc.copy_buffer_to_buffer(self._tail, 0, self.grid, 4 * shift.dst, 4 * shift.count)
-        if shift is not None and shift.cells[1] > shift.cells[0]:
-            first, end = shift.cells
-            self._dispatch(enc, "raise_first_runs", (first, end, shift.add, 0), (-(-(end - first) // 256), 1))
-        self.device.queue.submit([enc.finish()])
-
-    def _dispatch(self, enc, entry: str, params: tuple[int, int, int, int], groups: tuple[int, int]) -> None:
-        """Record a pass of ``grid_shift.wgsl``'s ``entry`` over the grid with ``params`` (first, end, add,
-        past; add taken modulo 2^32), in ``groups`` workgroups (x, y)."""
-        if self._shifter is None:
-            self._shifter = {}
-        if entry not in self._shifter:  # (a pipeline and a parameter buffer each: both passes may be in one submit)
-            module = shaders.module(self.device, "grid_shift.wgsl")
+    def _renumber_runs(self, renumber: incremental.Renumber) -> None:
+        """``renumber`` made on the GPU, before the patch's ranges are written: the runs after a splice's place
+        renumbered in place instead of uploading them (at 100000 primitives, up to 70 MB a splice inside
+        the list)."""
+        if renumber.end <= renumber.first:
+            return
+        if self._renumberer is None:  # (a pipeline and its parameters' buffer, made at the first)
+            module = shaders.module(self.device, "grid_renumber.wgsl")
             pipeline = self.device.create_compute_pipeline(layout="auto", compute={"module": module,
-                                                                                   "entry_point": entry})
+                                                                                   "entry_point": "renumber_runs"})
             buffer = self.device.create_buffer(size=16, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
-            self._shifter[entry] = (pipeline, buffer)
-        pipeline, buffer = self._shifter[entry]
-        first, end, add, past = params
-        self.device.queue.write_buffer(buffer, 0, np.array([first, end, add % (1 << 32), past], np.uint32))
+            self._renumberer = (pipeline, buffer)
+        pipeline, buffer = self._renumberer
+        groups = -(-(renumber.end - renumber.first) // 256)
+        rows = -(-groups // MAX_GROUPS)
+        self.device.queue.write_buffer(buffer, 0, np.array(
+            [renumber.first, renumber.end, renumber.add % (1 << 32), renumber.past], np.uint32))
         group = self.device.create_bind_group(layout=pipeline.get_bind_group_layout(0), entries=[
             {"binding": 0, "resource": {"buffer": self.grid, "offset": 0, "size": self.grid.size}},
             {"binding": 1, "resource": {"buffer": buffer, "offset": 0, "size": 16}}])
+        enc = self.device.create_command_encoder()
         cp = enc.begin_compute_pass()
         cp.set_pipeline(pipeline)
         cp.set_bind_group(0, group)
-        cp.dispatch_workgroups(*groups, 1)
+        cp.dispatch_workgroups(-(-groups // rows), rows, 1)
         cp.end()
+        self.device.queue.submit([enc.finish()])
 
     def _upload(self, program: Program, cells: world_grid.Grid, grids: list, profiles: list) -> None:
         self.insts = self._reserve(self.insts, program.count * INST_FLOATS * 4, INSTS_USAGE)
