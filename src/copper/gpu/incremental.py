@@ -975,9 +975,12 @@ _ROOMY: weakref.WeakValueDictionary = weakref.WeakValueDictionary()  # the buffe
 
 
 def _shift(values: np.ndarray, past: int, delta: int) -> None:
-    """Add ``delta`` to the ``values`` from ``past`` on (indices after a splice's place), in place."""
+    """Add ``delta`` to the ``values`` from ``past`` on (indices after a splice's place), in place. (By
+    their indices: numpy's ``where=`` is 4x slower where many move, as the tree indices of the groups'
+    children do after an add to the root.)"""
     if delta:
-        np.add(values, delta, out=values, where=values >= past)
+        at = np.flatnonzero(values >= past)
+        values[at] += delta
 
 
 def _room(array: np.ndarray, length: int) -> np.ndarray:
