@@ -12,7 +12,7 @@ set -u
 PART=${1:-a}
 O=$OUT/gpu3$PART; mkdir -p $O
 R=${ROOT:-/tmp/gs}; rm -rf $R
-for d in head base old buffer start; do [ -f .gpu/$d.tar ] && mkdir -p $R/$d && tar xf .gpu/$d.tar -C $R/$d; done
+for d in head base old buffer start start6; do [ -f .gpu/$d.tar ] && mkdir -p $R/$d && tar xf .gpu/$d.tar -C $R/$d; done
 cd $R/head; export PYTHONPATH=/tmp/site:$R/head/src
 python3 -c "import wgpu; print(wgpu.gpu.request_adapter_sync(power_preference='high-performance').info)" > $O/adapter.txt 2>&1
 nvidia-smi >> $O/adapter.txt 2>&1
@@ -67,6 +67,15 @@ elif [ $PART = n ]; then
   at head 100 cpu python3 benchmarks/bench_edit_cpu.py --n 10000,${N:-100000} --reps 3 --drag 10
   at head 150 scale-10k $B --frames ${F:-30} --scenes row,mixed,clustered --n 10000 --floor on --modes copper
   pkill -f "nvidia-smi --query-gpu" || true
+elif [ $PART = o ]; then
+  # the sixth session's end: main (head) against the session's start (start6: git archive a7d624a), the
+  # bench's rows at 10000 and mixed and clustered 100000, and the edits with the GPU busy at 100000
+  K="$B --frames ${F:-30} --scenes row,mixed,clustered --n 10000 --floor on --modes copper"
+  at head 100 scale-10k $K; at start6 100 scale-10k-start6 $K
+  for w in head start6; do
+    at $w 100 breakdown-100k-$w python3 $R/head/benchmarks/edit_breakdown.py --scene mixed --n ${N:-100000} --size $S --reps 5 --drag 20 --ways bench,busy
+  done
+  at head 170 mc-100k $B --frames ${F:-20} --scenes mixed,clustered --n ${N:-100000} --floor on --modes copper
 elif [ $PART = f ]; then
   # 14: 100000 objects, now and at the session's start; then the CPU side alone on this host
   at head 150 mixed-100k $B --frames ${F:-20} --scenes mixed --n ${N:-100000} --floor on --modes copper --json $O/mixed-100k.json
