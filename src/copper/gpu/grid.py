@@ -123,7 +123,7 @@ def layout(lo: np.ndarray, hi: np.ndarray, primitives: int, reach: float = 0.0) 
     return dims, extent / dims
 
 
-def _exclusive_sum(counts: np.ndarray) -> np.ndarray:
+def exclusive_sum(counts: np.ndarray) -> np.ndarray:
     """Where each of consecutive runs of ``counts`` entries begins."""
     return np.cumsum(counts) - counts
 
@@ -144,14 +144,14 @@ def _block_keys(first: np.ndarray, span: np.ndarray, dims: np.ndarray, width: in
     stride_x = int(dims[1]) * stride_y
     base = first[:, 0] * stride_x + first[:, 1] * stride_y + first[:, 2] * stride_z + offset
     # entry j of a level, within a parent whose entries begin at o: the parent's value + (j - o) * stride
-    slab = np.repeat(base - _exclusive_sum(sx) * stride_x, sx) + np.arange(int(sx.sum())) * stride_x
+    slab = np.repeat(base - exclusive_sum(sx) * stride_x, sx) + np.arange(int(sx.sum())) * stride_x
     sy, sz = np.repeat(sy, sx), np.repeat(sz, sx)
-    row = np.repeat(slab - _exclusive_sum(sy) * stride_y, sy) + np.arange(int(sy.sum())) * stride_y
+    row = np.repeat(slab - exclusive_sum(sy) * stride_y, sy) + np.arange(int(sy.sum())) * stride_y
     sz = np.repeat(sz, sy)  # each row's first key and its length
     keys = np.full(int(sz.sum()), stride_z, dtype)
     if len(row):
         # a row's first key is the last key of the row before plus the jump between them
-        keys[_exclusive_sum(sz)[1:]] = (row[1:] - row[:-1] - (sz[:-1] - 1) * stride_z).astype(dtype)
+        keys[exclusive_sum(sz)[1:]] = (row[1:] - row[:-1] - (sz[:-1] - 1) * stride_z).astype(dtype)
         keys[0] = row[0]
         np.add.accumulate(keys, out=keys)
     return keys
@@ -356,8 +356,8 @@ def window_runs(program: Program, plan: Plan, w0: np.ndarray, wdims: np.ndarray,
         shell_cell, shell_item = shell_cell[with_kids], shell_item[with_kids]
         per_shell = kids[shell_item]
         inner = inner[np.argsort(items.parent[inner], kind="stable")]  # grouped by parent
-        first_kid = _exclusive_sum(kids)[shell_item]  # where the shell's group's ones begin
-        kid = np.repeat(first_kid - _exclusive_sum(per_shell), per_shell) + np.arange(int(per_shell.sum()))
+        first_kid = exclusive_sum(kids)[shell_item]  # where the shell's group's ones begin
+        kid = np.repeat(first_kid - exclusive_sum(per_shell), per_shell) + np.arange(int(per_shell.sum()))
         inner = inner[kid]
         row = np.repeat(shell_cell.astype(key_type), per_shell) * width
         inter_keys.append(row + start[inner].astype(key_type))
@@ -479,7 +479,7 @@ def _write_header(words: np.ndarray, counts: np.ndarray, clear: np.ndarray) -> N
     """The first four words a cell of ``words``: first run, run count, clear (float32 bits), 0."""
     n_cells = len(counts)
     head = words[:4 * n_cells].reshape(n_cells, 4)
-    head[:, 0], head[:, 1] = _exclusive_sum(counts), counts
+    head[:, 0], head[:, 1] = exclusive_sum(counts), counts
     head[:, 2] = clear.view(np.uint32)
     head[:, 3] = 0
 
@@ -563,7 +563,7 @@ def regrid(program: Program, cells: Grid, below: np.ndarray, dims: np.ndarray, r
     for w0, wdims in windows:
         c, table = window_runs(program, p, w0, wdims)
         at = cell_index(dims, w0, wdims)
-        counts[at], src[at] = c, base + _exclusive_sum(c)
+        counts[at], src[at] = c, base + exclusive_sum(c)
         parts.append(table)
         base += len(table)
     # (the runs in the new cells' order, packed: the old grid's dead runs are left behind)
@@ -582,8 +582,7 @@ def pack(cells: Grid, alloc=None) -> np.ndarray:
     head = cells.words[:4 * n_cells].reshape(n_cells, 4)
     counts = head[:, 1].astype(np.int64)
     words = (alloc or (lambda n: np.empty(n, np.uint32)))(4 * n_cells + 2 * int(counts.sum()))
-    out_head = words[:4 * n_cells].reshape(n_cells, 4)
-    out_head[:, 0], out_head[:, 1], out_head[:, 2], out_head[:, 3] = _exclusive_sum(counts), counts, head[:, 2], 0
+    _write_header(words, counts, head[:, 2].view(np.float32))
     _copy_runs(words[4 * n_cells:].reshape(-1, 2), [cells.words[4 * n_cells:].reshape(-1, 2)],
                head[:, 0].astype(np.int64), counts)
     return words

@@ -910,10 +910,10 @@ def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.nda
     first = head[box_cells, 0].astype(np.int64)
     grows = counts > old_counts
     added = int(counts[grows].sum())
-    first[grows] = n_runs + _exclusive(counts * grows)[grows]
+    first[grows] = n_runs + world_grid.exclusive_sum(counts * grows)[grows]
     out = _room(words, len(words) + 2 * added) if added else words
     runs = out[table_at:].reshape(-1, 2)
-    at = np.repeat(first - _exclusive(counts), counts) + np.arange(len(table))  # (each new run's place)
+    at = np.repeat(first - world_grid.exclusive_sum(counts), counts) + np.arange(len(table))  # (each new run's place)
     kept = at < n_runs
     differ = np.ones(len(table), bool)
     differ[kept] = (runs[at[kept]] != table[kept]).any(axis=1)
@@ -952,10 +952,6 @@ def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.nda
 DEAD_SHARE = 1 / 4  # the dead runs of a grid's table (Grid.dead) at most this share of its live ones ...
 DEAD_LEAST = 1 << 16  # ... or this many, before _splice packs it
 GAP = 64  # words between two changed ranges below which they are uploaded as one
-
-
-def _exclusive(counts: np.ndarray) -> np.ndarray:
-    return np.cumsum(counts) - counts
 
 
 def _word_ranges(starts: np.ndarray, size: int) -> list[tuple[int, int]]:
@@ -999,10 +995,3 @@ def _room(array: np.ndarray, length: int) -> np.ndarray:
 def _roomy(length: int) -> np.ndarray:
     """A uint32 array of ``length`` in a buffer with room (_room), contents undefined."""
     return _room(np.zeros(0, np.uint32), length)
-
-
-def _move(words: np.ndarray, src: int, dst: int, count: int) -> None:
-    """Move ``count`` words of ``words`` from ``src`` to ``dst`` (they may overlap) in one pass."""
-    assert 0 <= src and 0 <= dst and src + count <= len(words.base if words.base is not None else words)
-    assert dst + count <= len(words.base if words.base is not None else words)
-    ctypes.memmove(words.ctypes.data + 4 * dst, words.ctypes.data + 4 * src, 4 * count)
