@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 from copper.bench import scenes
-from copper.bench.edits import drag_target
+from copper.bench.edits import drag_target, edit_steps
 from copper.gpu.device import sync
 from copper.gpu.renderer import Renderer
 from copper.scene import Primitive, Sphere
@@ -58,22 +58,22 @@ def measure(kind: str, n: int, reps: int, drag: int, size) -> dict[str, dict[str
     frame()
     target = drag_target(scene)
     start = target.position
-    for i in range(reps):
-        step("rebuild", r.scene.invalidate)
-        step("move", lambda i=i: setattr(target, "position", (start[0] + (0.1 if i % 2 == 0 else 0.0), *start[1:])))
-        added = step("add", lambda: scene.add(Sphere(0.5, position=tuple(scene.camera.target))))
-        step("delete", lambda added=added: scene.remove(added))
+    deletes = 0
+    for kind, edit in edit_steps(r, scene, reps):
+        step(kind, edit)
+        if kind != "delete":
+            continue
+        rep, deletes = deletes, deletes + 1
         # the modeler's delete of a selected object, from the middle of the list, and its undo
         # (none where the top level holds groups alone: the clustered scene's clusters)
         kids = scene.root.children
-        at = next((k for k in range(len(kids) // 2 + 7 * i, len(kids))
+        at = next((k for k in range(len(kids) // 2 + 7 * rep, len(kids))
                    if isinstance(kids[k], Primitive) and kids[k].op != "intersect"), None)
         if at is None:
             continue
         inside = kids[at]
         step("delete inside", lambda inside=inside: scene.remove(inside))
         step("add inside", lambda inside=inside, at=at: scene.add(inside, index=at))
-    target.position = start
     selected = frozenset({target.id})
     r.update(scene, selected)
     frame()

@@ -20,11 +20,10 @@ import time
 import numpy as np
 
 from copper.bench import scenes
-from copper.bench.edits import drag_target
+from copper.bench.edits import drag_target, edit_steps
 from copper.bench.timing import has_timestamps
 from copper.gpu.device import sync
 from copper.gpu.renderer import Renderer
-from copper.scene import Sphere
 
 
 class Frames:
@@ -63,7 +62,7 @@ class Frames:
         return row
 
     def resolve(self) -> None:
-        """The GPU times of the frames' passes, in ms, into their rows."""
+        """The GPU times of the frames' passes, in seconds, into their rows."""
         if not self.stamps or not self.used:
             return
         dev = self.r.device
@@ -89,18 +88,10 @@ def run(scene, renderer: Renderer, way: str, reps: int, drag: int) -> list[dict]
         elif way == "idle":
             time.sleep(1.0)
 
-    for i in range(reps):
-        renderer.scene.invalidate()
-        frames.draw(scene, "rebuild")
-        before()
-        frames.draw(scene, "move", lambda i=i: setattr(
-            target, "position", (start[0] + (0.1 if i % 2 == 0 else 0.0), start[1], start[2])))
-        before()
-        added: list = []
-        frames.draw(scene, "add", lambda added=added: added.append(
-            scene.add(Sphere(0.5, position=tuple(scene.camera.target)))))
-        before()
-        frames.draw(scene, "delete", lambda added=added: scene.remove(added[0]))
+    for kind, edit in edit_steps(renderer, scene, reps):
+        if kind != "rebuild":
+            before()
+        frames.draw(scene, kind, edit)
     sel = frozenset({target.id})
     frames.draw(scene, "drag start", selected=sel)
     for i in range(drag):

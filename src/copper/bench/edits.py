@@ -26,40 +26,37 @@ def drag_target(scene: Scene):
     return movable[len(movable) // 2]
 
 
+def edit_steps(renderer: Renderer, scene: Scene, reps: int = 5):
+    """The bench's edit sequence, ``reps`` times: a full rebuild of the encoding, a move of one object
+    (``drag_target``, by 0.1 and back), an add of a sphere at the camera's target and its delete, as
+    (kind, edit) pairs, each edit to be made and drawn before the next is asked for; the object is put
+    back where it was at the end."""
+    target = drag_target(scene)
+    start = target.position
+    for i in range(reps):
+        yield "rebuild", renderer.scene.invalidate
+        yield "move", lambda i=i: setattr(target, "position", (start[0] + (0.1 if i % 2 == 0 else 0.0), *start[1:]))
+        added: list = []
+        yield "add", lambda added=added: added.append(scene.add(Sphere(0.5, position=tuple(scene.camera.target))))
+        yield "delete", lambda added=added: scene.remove(added.pop())
+    target.position = start
+
+
 def edit_latency(renderer: Renderer, scene: Scene, reps: int = 5) -> dict[str, float]:
-    """Median milliseconds to move one object, add one and delete one, each through
+    """Median milliseconds to move one object, add one and delete one (``edit_steps``), each through
     ``renderer.update`` and a rendered frame, and of the same frame after a full rebuild of the encoding
     (``rebuild``: what every edit cost before edits were patched); ``partial``: the share of the edits' frames
     that were partial (Renderer.partial: only what the edit changed redrawn). The scene is left as it was
     found."""
-    target = drag_target(scene)
-    start = target.position
     times: dict[str, list[float]] = {"move": [], "add": [], "delete": [], "rebuild": []}
     partial = []
-    for i in range(reps):
+    for kind, edit in edit_steps(renderer, scene, reps):
         t0 = time.perf_counter()
-        renderer.scene.invalidate()
+        edit()
         _frame(renderer, scene)
-        times["rebuild"].append(time.perf_counter() - t0)
-
-        t0 = time.perf_counter()
-        target.position = (start[0] + (0.1 if i % 2 == 0 else 0.0), start[1], start[2])
-        _frame(renderer, scene)
-        times["move"].append(time.perf_counter() - t0)
-        partial.append(renderer.partial)
-
-        t0 = time.perf_counter()
-        added = scene.add(Sphere(0.5, position=tuple(scene.camera.target)))
-        _frame(renderer, scene)
-        times["add"].append(time.perf_counter() - t0)
-        partial.append(renderer.partial)
-
-        t0 = time.perf_counter()
-        scene.remove(added)
-        _frame(renderer, scene)
-        times["delete"].append(time.perf_counter() - t0)
-        partial.append(renderer.partial)
-    target.position = start
+        times[kind].append(time.perf_counter() - t0)
+        if kind != "rebuild":
+            partial.append(renderer.partial)
     return {**{k: float(np.median(v)) * 1e3 for k, v in times.items()}, "partial": float(np.mean(partial))}
 
 
