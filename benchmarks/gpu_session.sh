@@ -20,6 +20,7 @@ S=${SIZE:-1920x1080}
 B="python3 -m copper bench --size $S"
 t() { local s=$1 n=$2; shift 2; echo "== $n" ; local t0=$SECONDS; timeout $s "$@" > $O/$n.txt 2>&1; echo "rc $? in $((SECONDS - t0)) s" >> $O/$n.txt; tail -${TAIL:-20} $O/$n.txt; }
 at() { local w=$1; shift; (cd $R/$w && PYTHONPATH=/tmp/site:$R/$w/src t "$@"); }
+clocks() { (nvidia-smi --query-gpu=timestamp,clocks.sm,clocks.mem,power.draw,utilization.gpu --format=csv -lms $1 > $O/clocks.csv 2>&1 &); sleep 1; }  # (the GPU's clocks beside a part, every $1 ms)
 shade() { at $1 40 shade-$2 $B --frames ${F:-100} --scenes mixed --n 1000 --modes copper --floor on,off --no-edits --json $O/shade-$2.json; }
 if [ $PART = e ]; then
   # 14: frames, edits and drags at 1000 and 10000, now (partial frames) and at the session's start, twice
@@ -51,7 +52,7 @@ elif [ $PART = j ]; then
 elif [ $PART = m ]; then
   # the sixth session's first: where an edit's latency goes (benchmarks/edit_breakdown.py), with the GPU's
   # clocks logged beside it; then the bench's rows at 100000 as they stand
-  (nvidia-smi --query-gpu=timestamp,clocks.sm,clocks.mem,power.draw,utilization.gpu --format=csv -lms 50 > $O/clocks.csv 2>&1 &) ; sleep 1
+  clocks 50
   at head 200 breakdown-100k python3 benchmarks/edit_breakdown.py --scene mixed --n ${N:-100000} --size $S --reps 5 --drag 20
   at head 120 breakdown-10k python3 benchmarks/edit_breakdown.py --scene mixed --n 10000 --size $S --reps 5 --drag 20
   at head 120 breakdown-clustered-10k python3 benchmarks/edit_breakdown.py --scene clustered --n 10000 --size $S --reps 5 --drag 20 --ways bench,busy
@@ -59,7 +60,7 @@ elif [ $PART = m ]; then
 elif [ $PART = n ]; then
   # the sixth session's second: a grown cell list written after the table's end (head) against the tail
   # moved (base), edit by edit with the GPU as the bench leaves it and kept busy; then the bench's rows
-  (nvidia-smi --query-gpu=timestamp,clocks.sm,clocks.mem,power.draw,utilization.gpu --format=csv -lms 100 > $O/clocks.csv 2>&1 &) ; sleep 1
+  clocks 100
   for w in head base; do
     at $w 150 breakdown-100k-$w python3 benchmarks/edit_breakdown.py --scene mixed --n ${N:-100000} --size $S --reps 5 --drag 20 --ways bench,busy
     at $w 100 breakdown-clustered-10k-$w python3 benchmarks/edit_breakdown.py --scene clustered --n 10000 --size $S --reps 5 --drag 20 --ways bench,busy
