@@ -12,7 +12,7 @@ set -u
 PART=${1:-a}
 O=$OUT/gpu3$PART; mkdir -p $O
 R=${ROOT:-/tmp/gs}; rm -rf $R
-for d in head base old buffer start start6; do [ -f .gpu/$d.tar ] && mkdir -p $R/$d && tar xf .gpu/$d.tar -C $R/$d; done
+for d in head base old buffer start start6 start7; do [ -f .gpu/$d.tar ] && mkdir -p $R/$d && tar xf .gpu/$d.tar -C $R/$d; done
 cd $R/head; export PYTHONPATH=/tmp/site:$R/head/src
 python3 -c "import wgpu; print(wgpu.gpu.request_adapter_sync(power_preference='high-performance').info)" > $O/adapter.txt 2>&1
 nvidia-smi >> $O/adapter.txt 2>&1
@@ -77,6 +77,21 @@ elif [ $PART = o ]; then
     at $w 100 breakdown-100k-$w python3 $R/head/benchmarks/edit_breakdown.py --scene mixed --n ${N:-100000} --size $S --reps 5 --drag 20 --ways bench,busy
   done
   at head 170 mc-100k $B --frames ${F:-20} --scenes mixed,clustered --n ${N:-100000} --floor on --modes copper
+elif [ $PART = p ]; then
+  # the seventh session's: the tiles' cones (head) against the session's start (start7: git archive
+  # dad1419), frames twice each, alternately; edits at 10000; clustered 10000's parts; 100000; small rows
+  K="$B --frames ${F:-50} --scenes row,mixed,clustered --n 200,1000,${N:-10000} --floor on --modes copper --no-edits"
+  for i in 1 2; do at head 100 frames-head-$i $K; at start7 100 frames-start7-$i $K; done
+  R2="$B --frames ${F:-50} --scenes row --n 50,200 --floor off --modes copper,seed-compute --no-edits"
+  at head 60 row-off-head $R2; at start7 60 row-off-start7 $R2
+  E="$B --frames ${F:-30} --scenes mixed,clustered --n ${N:-10000} --floor on --modes copper"
+  at head 120 edits-head $E; at start7 120 edits-start7 $E
+  at head 100 parts-head python3 benchmarks/shading_parts.py --scene clustered --n ${N:-10000} --size $S --frames ${F:-50}
+  M="$B --frames ${F:-20} --scenes mixed,clustered --n ${M:-100000} --floor on --modes copper --no-edits"
+  at head 120 frames-100k-head $M; at start7 120 frames-100k-start7 $M
+elif [ $PART = q ]; then
+  # the cones' pass on its own against the frames with and without them (benchmarks/cones_cost.py)
+  at head 200 cones-cost python3 benchmarks/cones_cost.py --size $S --frames ${F:-50} --rounds 3
 elif [ $PART = f ]; then
   # 14: 100000 objects, now and at the session's start; then the CPU side alone on this host
   at head 150 mixed-100k $B --frames ${F:-20} --scenes mixed --n ${N:-100000} --floor on --modes copper --json $O/mixed-100k.json

@@ -275,3 +275,43 @@ def test_the_fused_pass_draws_where_it_wins_the_race_of_short_frames(monkeypatch
     assert r.specialiser.is_fused(raced[0]) and r.specialiser.variant(raced[0]) == "unrolled"
     frame = r.render(scene, (48, 32))
     assert len(raced) == 1 and (frame.ids == 7).mean() > 0.05
+
+
+@pytest.mark.parametrize("kind", ["mixed", "clustered"])
+def test_the_tiles_cones_start_no_pixel_past_its_hit_and_spare_march_steps(kind):
+    """render.wgsl's cones: each 8x8 tile's start lies before every hit of its pixels (drawn without
+    cones), the image is the one drawn without them, and the pixels evaluate fewer primitives."""
+    from copper.bench import scenes
+    from copper.gpu.renderer import WORKGROUP
+
+    size = (480, 270)
+    scene = scenes.build(kind, 300, floor=True, size=size)
+    without = Renderer(cones=False).render(scene, size)
+    coned = Renderer(cones=True)
+    with_cones = coned.render(scene, size)
+    assert_same_image(with_cones, without)
+    same = (with_cones.ids == without.ids) & (without.ids >= 0)  # (a grazing ray may now reach what it missed)
+    assert np.allclose(with_cones.depth[same], without.depth[same], rtol=1e-3, atol=1e-3)
+    cols, rows = -(-size[0] // WORKGROUP), -(-size[1] // WORKGROUP)
+    starts = np.frombuffer(coned.device.queue.read_buffer(coned.starts), np.float32)[:cols * rows]
+    per_pixel = np.repeat(np.repeat(starts.reshape(rows, cols), WORKGROUP, 0), WORKGROUP, 1)[:size[1], :size[0]]
+    hit = without.ids > 0  # (the floor is no part of the cones' field)
+    assert (per_pixel[hit] <= without.depth[hit]).all()
+    assert np.median(per_pixel[hit] / without.depth[hit]) > 0.8  # (at 480x270 a tile's cone is 2.2 degrees wide)
+    counted = [Renderer(count=True, cones=c).render(scene, size).depth.mean() for c in (False, True)]
+    assert counted[1] < 0.98 * counted[0], counted  # (steps in empty cells evaluate nothing: 6 and 3 % here)
+
+
+def test_cones_are_asked_for_by_the_scenes_size_and_never_for_the_reference():
+    from copper.bench import scenes
+    from copper.gpu.renderer import CONES_FROM, FLAG_CONES
+
+    with pytest.raises(ValueError, match="cones must be"):
+        Renderer(cones="yes")
+    small, large = (scenes.build("mixed", n, True, (64, 36)) for n in (CONES_FROM // 2, CONES_FROM))
+    r, brute = Renderer(), Renderer(accelerate=False)
+    for renderer, scene, wanted in ((r, small, False), (r, large, True), (brute, large, False)):
+        renderer.render(scene, (64, 36))
+        assert bool(renderer._params_now["flags"] & FLAG_CONES) == wanted
+    # from a scene with cones to one without, in one renderer: the image a fresh renderer draws
+    assert_same_image(r.render(small, (64, 36)), Renderer().render(small, (64, 36)), depth=True)
