@@ -78,8 +78,8 @@ elif [ $PART = o ]; then
   done
   at head 170 mc-100k $B --frames ${F:-20} --scenes mixed,clustered --n ${N:-100000} --floor on --modes copper
 elif [ $PART = p ]; then
-  # the seventh session's: the tiles' cones (head) against the session's start (start7: git archive
-  # dad1419), frames twice each, alternately; edits at 10000; clustered 10000's parts; 100000; small rows
+  # the seventh session's: the tiles' cones (head: git archive 01a8e1a) against the session's start
+  # (start7: git archive dad1419), frames twice each, alternately; edits at 10000; clustered 10000's parts; 100000; small rows
   K="$B --frames ${F:-50} --scenes row,mixed,clustered --n 200,1000,${N:-10000} --floor on --modes copper --no-edits"
   for i in 1 2; do at head 100 frames-head-$i $K; at start7 100 frames-start7-$i $K; done
   R2="$B --frames ${F:-50} --scenes row --n 50,200 --floor off --modes copper,seed-compute --no-edits"
@@ -90,7 +90,8 @@ elif [ $PART = p ]; then
   M="$B --frames ${F:-20} --scenes mixed,clustered --n ${M:-100000} --floor on --modes copper --no-edits"
   at head 120 frames-100k-head $M; at start7 120 frames-100k-start7 $M
 elif [ $PART = q ]; then
-  # the cones' pass on its own against the frames with and without them (benchmarks/cones_cost.py)
+  # the cones' pass on its own against the frames with and without them (benchmarks/cones_cost.py, which
+  # left with the cones: pack head.tar at 01a8e1a to run it again)
   at head 200 cones-cost python3 benchmarks/cones_cost.py --size $S --frames ${F:-50} --rounds 3
 elif [ $PART = f ]; then
   # 14: 100000 objects, now and at the session's start; then the CPU side alone on this host

@@ -20,7 +20,7 @@ from .scene_buffers import SceneBuffers
 from .specialise import Specialiser
 
 WORKGROUP = 8
-FLAG_FLOOR, FLAG_SHADOWS, FLAG_AO, FLAG_OUTLINE, FLAG_UNBOUNDED, FLAG_PARTIAL, FLAG_CONES = 1, 2, 4, 8, 16, 32, 64
+FLAG_FLOOR, FLAG_SHADOWS, FLAG_AO, FLAG_OUTLINE, FLAG_UNBOUNDED, FLAG_PARTIAL = 1, 2, 4, 8, 16, 32
 MAX_SIZE = 8192
 MAX_SAMPLES = 4096
 PARAMS = Struct("RenderParams", [
@@ -41,7 +41,7 @@ PARAMS = Struct("RenderParams", [
     ("dirty_hi", "vec4f", ""),
     ("size", "vec2u", ""),
     ("max_steps", "u32", ""),
-    ("flags", "u32", "FLAG_FLOOR | FLAG_SHADOWS | FLAG_AO | FLAG_OUTLINE | FLAG_UNBOUNDED | FLAG_PARTIAL | FLAG_CONES"),
+    ("flags", "u32", "FLAG_FLOOR | FLAG_SHADOWS | FLAG_AO | FLAG_OUTLINE | FLAG_UNBOUNDED | FLAG_PARTIAL"),
     ("frame", "u32", "samples summed before this one (0: the first, which writes depth and ids)"),
 ])
 PARAMS_BYTES = PARAMS.nbytes
@@ -60,10 +60,6 @@ BINDINGS = Bindings("render_bindings", [
     # a partial frame's: the depth as the frames before left it (a copy of out_depth), which says which
     # pixels the edit may have changed
     ("depth_prev", 10, "", "texture_2d<f32>", "the first sample's, before this frame"),
-    # the tiles' cones (FLAG_CONES): per tile where its pixels start to march, then whether a partial frame
-    # moved that (one buffer: _cone_buffer)
-    ("cone_out", 11, "storage, read_write", "array<u32>", "cones'"),
-    ("cone_in", 12, "storage, read", "array<u32>", "the pixels'"),
 ])
 MAX_GROUPS = 65535  # workgroups along a dimension (render.wgsl's)
 _B = BINDINGS.numbers
@@ -72,9 +68,6 @@ AO_RADIUS = 0.4
 FAR = 100.0  # the floor reaches this many times the scene's size or the eye's distance
 FLOOR_BELOW = 1.0  # where the scene has no box, the floor lies this far below the camera's target, in ...
 EMPTY_SIZE = 4.0  # ... the size an empty scene is taken to have (world units, or the camera's distance)
-# Scenes of this many instructions or more march their tiles' cones before their pixels (render.wgsl's
-# `cones`); smaller ones, whose marches are short, would pay the pass for little
-CONES_FROM = 100
 
 
 def srgb_to_linear(c) -> np.ndarray:
@@ -176,13 +169,11 @@ class Renderer:
     stores them in the colour target."""
 
     def __init__(self, device: wgpu.GPUDevice | None = None, accelerate: bool = True, count: bool = False,
-                 shade: bool = True, fused: bool | None = None, cones: bool | None = None):
+                 shade: bool = True, fused: bool | None = None):
         """``count``: the benchmark's counting build, whose depth image holds the primitives each pixel
         evaluated instead of the depth. ``shade`` False: the march alone (the benchmark's split).
         ``fused``: whether a frame is one fused pass (True) or the plain pass and the listed tiles (False);
-        None: measured per pipeline and size (:meth:`drawing_pipeline`), never for the brute-force reference.
-        ``cones``: whether the pixels march from where their tile's cone stopped (render.wgsl's ``cones``);
-        None: for scenes of CONES_FROM instructions or more, never for the brute-force reference."""
+        None: measured per pipeline and size (:meth:`drawing_pipeline`), never for the brute-force reference."""
         self.device = device or default_device()
         self.scene = SceneBuffers(self.device, cull=accelerate, grid=True)
         render_constants = {"COUNT_EVALUATIONS": float(count), "SHADE": float(shade)}
@@ -200,11 +191,7 @@ class Renderer:
         self._module, self._constants = module, {**self.scene.constants, **render_constants}
         if fused not in (None, True, False):
             raise ValueError(f"fused must be None, True or False, got {fused!r}")
-        if cones not in (None, True, False):
-            raise ValueError(f"cones must be None, True or False, got {cones!r}")
         self.fused = fused
-        self.cones = cones if cones is not None or accelerate else False
-        self._coner: wgpu.GPUComputePipeline | None = None  # the interpreter's `cones`, once a frame asks
         self._twin: wgpu.GPUComputePipeline | None = None  # the interpreter's fused pipeline, once asked for
         # per (pipeline, frame pixels, to a power of 2): whether its fused twin draws, or "race" until the
         # twin is built and raced
@@ -220,7 +207,6 @@ class Renderer:
         self.targets: dict[str, wgpu.GPUTexture] = {}
         self.sums: tuple[wgpu.GPUTexture, wgpu.GPUTexture] | None = None
         self.tiles: wgpu.GPUBuffer | None = None
-        self.starts: wgpu.GPUBuffer | None = None  # the tiles' cones: _cone_buffer
         self.depth_prev: wgpu.GPUTexture | None = None
         self.frame = 0  # the sample the next encode() adds: 0 starts the sum again
         # partial frames: after an edit that SceneBuffers patched, with the view as it was, a first sample
@@ -249,36 +235,29 @@ class Renderer:
         self.targets = create_targets(self.device, size, TARGET_FORMATS, usage)
         self.sums = _sum_textures(self.device, size)
         self.tiles = _tile_buffer(self.device, size)
-        self.starts = _cone_buffer(self.device, size)
         self.depth_prev = _depth_prev(self.device, size)
         self.size = size
         self.frame = 0
         self._binds = {}
         self._drawn = None
 
-    def _entries(self, pipeline, params, targets, sums, tiles, parity: int, depth_prev=None,
-                 starts=None) -> list[dict]:
+    def _entries(self, pipeline, params, targets, sums, tiles, parity: int, depth_prev=None) -> list[dict]:
         """Frame parity p writes sums[p] and reads sums[1 - p]; the resolve reads sums[p]."""
         def entry(name, resource):
             return {"binding": _B[name], "resource": resource}
-
-        def whole(buffer):
-            return {"buffer": buffer, "offset": 0, "size": buffer.size}
 
         uniform = entry("params", {"buffer": params, "offset": 0, "size": PARAMS_BYTES})
         color = entry("out_color", targets["color"].create_view())
         if pipeline is self.resolver:
             return [uniform, entry("sum_prev", sums[parity].create_view()), color]
-        starts = starts or self.starts
-        if pipeline is self._coner:
-            return [*self.scene.entries(sample=False), uniform, entry("cone_out", whole(starts))]
         plain = any(pipeline is p for p in self.plains.values())
         scene = [] if plain else self.scene.entries()  # (plain has no scene)
         if pipeline is not self.pipeline and pipeline is not self._twin and not plain:
             scene = self.specialiser.bind_entries(pipeline, scene)
         # (a fused pipeline reads no tiles)
-        tile = [] if self._is_fused(pipeline) else [entry("tiles" if plain else "listed", whole(tiles))]
-        return [*scene, uniform, color, entry("cone_in", whole(starts)), entry("sum_prev", sums[1 - parity].create_view()),
+        tile = [] if self._is_fused(pipeline) else [
+            entry("tiles" if plain else "listed", {"buffer": tiles, "offset": 0, "size": tiles.size})]
+        return [*scene, uniform, color, entry("sum_prev", sums[1 - parity].create_view()),
                 entry("sum_next", sums[parity].create_view()),
                 entry("out_depth", targets["depth"].create_view()), entry("out_id", targets["ids"].create_view()),
                 *tile, *([entry("depth_prev", (depth_prev or self.depth_prev).create_view())]
@@ -362,14 +341,8 @@ class Renderer:
         floor = scene.floor and (not program.unbounded or r.floor_height is not None)
         u["flags"] = ((FLAG_FLOOR if floor else 0) | (FLAG_SHADOWS if r.shadows else 0)
                       | (FLAG_AO if r.ambient_occlusion > 0 else 0) | (FLAG_OUTLINE if outline else 0)
-                      | (FLAG_UNBOUNDED if program.unbounded else 0) | (FLAG_CONES if self._uses_cones(program) else 0))
+                      | (FLAG_UNBOUNDED if program.unbounded else 0))
         return u
-
-    def _uses_cones(self, program) -> bool:
-        """Whether the frames of ``program`` march the tiles' cones first (``cones``; an unbounded surface's
-        rays march from the eye, with no box before it)."""
-        wanted = self.cones if self.cones is not None else program.count >= CONES_FROM
-        return wanted and not program.unbounded and program.bounds is not None
 
     def encode(self, encoder: wgpu.GPUCommandEncoder, timestamp_writes=None) -> None:
         """Record the sample into ``encoder`` (after :meth:`update`): every pixel without the scene, then the
@@ -389,11 +362,6 @@ class Renderer:
             n = _tile_total(self.size)
             encoder.clear_buffer(self.tiles, 0, 4 * (n + 3))  # no tile listed: the flags, count, dispatch x, y
         cp = encoder.begin_compute_pass(**kw)
-        if self._params_now is not None and self._params_now["flags"] & FLAG_CONES:
-            cp.set_pipeline(self.cone_pipeline())
-            cp.set_bind_group(0, self._bind_group(self._coner))
-            cols, rows = -(-w // WORKGROUP), -(-h // WORKGROUP)
-            cp.dispatch_workgroups(-(-cols // WORKGROUP), -(-rows // WORKGROUP), 1)
         if fused:
             cp.set_pipeline(pipeline)
             cp.set_bind_group(0, self._bind_group(pipeline))
@@ -414,14 +382,6 @@ class Renderer:
         self._written, self._dirty, self._edited, self._drawn_frame = self._parity, [], False, self.frame
         if self._params_now is not None:
             self._drawn = (self.size, _view_of(self._params_now))
-
-    def cone_pipeline(self):
-        """The pipeline of the tiles' cones: the interpreter's (the buffers every pipeline reads), built at
-        the first frame that marches them."""
-        if self._coner is None:
-            self._coner = self.device.create_compute_pipeline(layout="auto", compute={
-                "module": self._module, "entry_point": "cones", "constants": self._constants})
-        return self._coner
 
     def plain_pipeline(self):
         """The pipeline of the next frame's pixels without the scene: with the floor's code where it shows."""
@@ -572,10 +532,8 @@ class Renderer:
         tiles, groups = _tile_buffer(self.device, size, listed=True), _tile_groups(size)
         if self._is_fused(pipeline):  # every pixel
             groups = (-(-size[0] // WORKGROUP), -(-size[1] // WORKGROUP), 1)
-        # (no cones: every pixel marches from the scene's box)
         group = self.device.create_bind_group(layout=pipeline.get_bind_group_layout(0), entries=self._entries(
-            pipeline, buffer, targets, _sum_textures(self.device, size), tiles, 0, _depth_prev(self.device, (1, 1)),
-            _cone_buffer(self.device, size)))
+            pipeline, buffer, targets, _sum_textures(self.device, size), tiles, 0, _depth_prev(self.device, (1, 1))))
 
         def draw(repeat: int = 1) -> None:
             enc = self.device.create_command_encoder()
@@ -627,13 +585,6 @@ def _view_of(params: np.ndarray) -> bytes:
     flags = np.uint32(params["flags"] & ~np.uint32(FLAG_PARTIAL))
     return b"".join(flags.tobytes() if name == "flags" else params[name].tobytes()
                     for name in params.dtype.names if name not in ("frame", "jitter", "dirty_lo", "dirty_hi"))
-
-
-def _cone_buffer(device: wgpu.GPUDevice, size) -> wgpu.GPUBuffer:
-    """render.wgsl's cones of ``size``: per tile where its pixels start (f32 bits), then whether a partial
-    frame moved that; zero: from the scene's box."""
-    usage = wgpu.BufferUsage
-    return device.create_buffer(size=8 * _tile_total(size), usage=usage.STORAGE | usage.COPY_SRC)
 
 
 def _depth_prev(device: wgpu.GPUDevice, size) -> wgpu.GPUTexture:

@@ -17,7 +17,6 @@ const FLAG_AO: u32 = 4u;
 const FLAG_OUTLINE: u32 = 8u;
 const FLAG_UNBOUNDED: u32 = 16u;   // the surface reaches past the scene's box (a plane in a union)
 const FLAG_PARTIAL: u32 = 32u;     // a first sample that redraws only the pixels an edit may have changed
-const FLAG_CONES: u32 = 64u;       // the pixels march from where their tile's cone stopped (`cones`)
 const FLOOR_ID: i32 = 0;
 const PI: f32 = 3.14159265;
 const OUTLINE: vec3f = vec3f(1.0, 0.42, 0.05);   // the selection's outline, linear
@@ -274,79 +273,23 @@ struct Ray {
     pixel_angle: f32,
 }
 
-// The direction of the ray through image point px (in pixels: a pixel's square is gid to gid + 1)
-fn image_dir(px: vec2f) -> vec3f {
+// The ray through this frame's sample of pixel gid
+fn pixel_ray(gid: vec2u) -> Ray {
     let res = vec2f(params.size);
+    let px = vec2f(gid) + params.jitter.xy;
     let tan_half = params.eye.w;
     let u = (2.0 * px.x / res.x - 1.0) * tan_half * params.forward.w;
     let v = (1.0 - 2.0 * px.y / res.y) * tan_half;
-    return normalize(params.forward.xyz + u * params.right.xyz + v * params.up.xyz);
-}
-
-// The ray through this frame's sample of pixel gid
-fn pixel_ray(gid: vec2u) -> Ray {
-    let rd = image_dir(vec2f(gid) + params.jitter.xy);
-    return Ray(params.eye.xyz, rd, 2.0 * params.eye.w / f32(params.size.y));
-}
-
-// The tiles' cones (FLAG_CONES). Every ray of a tile's pixels, whatever its sample's place in its pixel,
-// lies in the cone from the eye around the ray through the tile's centre whose chord, from the axis to a
-// unit direction of the tile, is at most c (its corners': the directions within a chord of the axis meet
-// the image plane in a convex set). Where the scene is at least d from axis point a(t), every such ray's
-// point at s in [t, t + d - t c] lies within d of a(t) (|s u - t a| <= |s - t| + t |u - a|): it is free.
-// So `cones` marches each tile's axis by d - t c while that is more than t c, and the tile's pixels march
-// from where it stopped instead of from the scene's box: the steps through the empty space before the
-// scene, which are most of a large scene's march steps (half at 1920x1080: docs/performance.md), are
-// taken once a tile instead of once a pixel. cone_in (cone_out in `cones`) holds each tile's start (f32
-// bits), then per tile whether a partial frame moved it (its pixels are all redrawn).
-const CONE_STEPS: u32 = 32u;
-
-fn tile_index(gid: vec2u) -> u32 {
-    return (gid.y / TILE) * tile_columns() + gid.x / TILE;
-}
-
-// Where pixel gid's rays are known to be free of the scene up to (0: nowhere known)
-fn cone_start(gid: vec2u) -> f32 {
-    return select(0.0, bitcast<f32>(cone_in[tile_index(gid)]), flag(FLAG_CONES));
-}
-
-// Whether a partial frame moved the start of pixel gid's tile
-fn cone_moved(gid: vec2u) -> bool {
-    return flag(FLAG_CONES) && cone_in[tile_count() + tile_index(gid)] != 0u;
-}
-
-// Tile `tile`'s axis and chord
-fn cone_of(tile: vec2u) -> vec4f {
-    let c0 = vec2f(tile * TILE);
-    let side = f32(TILE);
-    let axis = image_dir(c0 + 0.5 * side);
-    let c = max(max(length(image_dir(c0) - axis), length(image_dir(c0 + vec2f(side, 0.0)) - axis)),
-                max(length(image_dir(c0 + vec2f(0.0, side)) - axis), length(image_dir(c0 + vec2f(side)) - axis)));
-    return vec4f(axis, c * 1.001 + 1e-6);   // (a little wider than the corners, for rounding)
-}
-
-// The march of tile `tile`'s cone: the t up to which all of its rays are free of the scene
-fn cone_march(tile: vec2u) -> f32 {
-    let cone = cone_of(tile);
-    let ro = params.eye.xyz;
-    // before the distance to the scene's box, nothing is met
-    var t = length(max(max(params.box_lo.xyz - ro, ro - params.box_hi.xyz), vec3f(0.0)));
-    for (var i = 0u; i < CONE_STEPS && t < far(); i++) {
-        let free = scene_distance(ro + cone.xyz * t) - t * cone.w;
-        if (free <= t * cone.w) {
-            break;   // the rays part ways here: the pixels march on alone
-        }
-        t += free;
-    }
-    return min(t, far());
+    let rd = normalize(params.forward.xyz + u * params.right.xyz + v * params.up.xyz);
+    return Ray(params.eye.xyz, rd, 2.0 * tan_half / res.y);
 }
 
 // The span of the ray that is marched: inside the scene's box (an unbounded scene: to the far end), before
-// the floor, from where its tile's cone left it; empty (x > y) where the scene is not marched at all
-fn march_span(gid: vec2u, ray: Ray, t_floor: f32) -> vec2f {
+// the floor; empty (x > y) where the scene is not marched at all
+fn march_span(ray: Ray, t_floor: f32) -> vec2f {
     let span = select(box_span(ray.ro, ray.rd, 1e-3 * params.box_hi.w), vec2f(0.0, far()), flag(FLAG_UNBOUNDED));
     let t_end = min(min(span.y, t_floor), far());
-    return select(vec2f(max(span.x, cone_start(gid)), t_end), vec2f(1.0, 0.0), params.max_steps == 0u);
+    return select(vec2f(span.x, t_end), vec2f(1.0, 0.0), params.max_steps == 0u);
 }
 
 // The floor's normal, towards the eye
@@ -436,7 +379,7 @@ fn store_sample(gid: vec2u, color: vec3f, selected: f32, depth: f32, id: i32) {
 fn plain_pixel(gid: vec2u) -> bool {
     let ray = pixel_ray(gid);
     let t_floor = floor_hit(ray.ro, ray.rd);
-    let span = march_span(gid, ray, t_floor);
+    let span = march_span(ray, t_floor);
     if (span.x <= span.y) {
         return false;
     }
@@ -472,11 +415,10 @@ fn meets_box(ro: vec3f, rd: vec3f, t_end: f32, lo: vec3f, hi: vec3f) -> bool {
 // Whether this frame draws pixel gid: every pixel, but in a partial frame (a first sample after an edit
 // whose field changed only inside the box params.dirty_lo..hi, the view as it was) only those whose first
 // sample may differ from the one drawn before: the eye's ray meets the box before what it hit, or that
-// point's segment to the light does, or its tile's cone moved. A ray that meets neither, from the same
-// start, reads the same cells at every step of its march, normal, shadow and occlusion, so it would be
-// drawn again exactly as it is.
+// point's segment to the light does. A ray that meets neither reads the same cells at every step of its
+// march, normal, shadow and occlusion, so it would be drawn again exactly as it is.
 fn redrawn(gid: vec2u) -> bool {
-    if (!flag(FLAG_PARTIAL) || cone_moved(gid)) {
+    if (!flag(FLAG_PARTIAL)) {
         return true;
     }
     let ray = pixel_ray(gid);
@@ -515,30 +457,6 @@ fn plain(@builtin(global_invocation_id) gid: vec3u, @builtin(workgroup_id) wg: v
             atomicMax(&tiles[n + 2u], (m - 1u) / MAX_GROUPS + 1u);
         }
     }
-}
-
-// Each tile's cone (FLAG_CONES), before the pixels: where its rays start. In a partial frame a cone whose
-// axis, up to where it stopped, stays out of the box where the field changed reads the field as it was
-// at every step: it would stop where it did, and is not marched again.
-@compute @workgroup_size(8, 8)
-fn cones(@builtin(global_invocation_id) gid: vec3u) {
-    let rows = (params.size.y + TILE - 1u) / TILE;
-    if (gid.x >= tile_columns() || gid.y >= rows) {
-        return;
-    }
-    let i = gid.y * tile_columns() + gid.x;
-    let before = cone_out[i];
-    var t = bitcast<f32>(before);
-    if (flag(FLAG_PARTIAL)) {
-        // (its axis is read on itself alone, up to where it stopped)
-        if (meets_box(params.eye.xyz, cone_of(gid.xy).xyz, t, params.dirty_lo.xyz, params.dirty_hi.xyz)) {
-            t = cone_march(gid.xy);
-        }
-    } else {
-        t = cone_march(gid.xy);
-    }
-    cone_out[i] = bitcast<u32>(t);
-    cone_out[tile_count() + i] = select(0u, 1u, flag(FLAG_PARTIAL) && bitcast<u32>(t) != before);
 }
 
 // Every pixel in one pass, for frames too short for the split to pay (copper.gpu.renderer decides by a
@@ -587,7 +505,7 @@ fn render_pixel(gid: vec2u) {
     let size = params.box_hi.w;   // the scene's size (its box's diagonal), for tolerances
 
     let t_floor = floor_hit(ro, rd);
-    let span = march_span(gid, ray, t_floor);
+    let span = march_span(ray, t_floor);
     var t = span.x;
     let t_end = span.y;
     var hit = false;
