@@ -93,6 +93,29 @@ elif [ $PART = q ]; then
   # the cones' pass on its own against the frames with and without them (benchmarks/cones_cost.py, which
   # left with the cones: pack head.tar at 01a8e1a to run it again)
   at head 200 cones-cost python3 benchmarks/cones_cost.py --size $S --frames ${F:-50} --rounds 3
+elif [ $PART = r ]; then
+  # the seventh session's second: an edit's grid patch in fewer writes (incremental.GAP 16384 words: head)
+  # against 64 (start7: dad1419); what a write costs here (benchmarks/bench_writes.py)
+  at head 60 writes python3 benchmarks/bench_writes.py
+  for w in head start7; do
+    at $w 100 breakdown-clustered-10k-$w python3 $R/head/benchmarks/edit_breakdown.py --scene clustered --n ${N:-10000} --size $S --reps 5 --drag 20 --ways busy
+  done
+  for w in head start7; do
+    at $w 150 breakdown-100k-$w python3 $R/head/benchmarks/edit_breakdown.py --scene mixed --n ${M:-100000} --size $S --reps 5 --drag 20 --ways busy
+  done
+  for w in head start7; do
+    at $w 120 cpu-$w python3 $R/head/benchmarks/bench_edit_cpu.py --n ${N:-10000},${M:-100000} --reps 3 --drag 10
+  done
+  for w in head start7; do
+    at $w 120 edits-$w $B --frames ${F:-30} --scenes row,mixed,clustered --n ${N:-10000} --floor on --modes copper
+  done
+elif [ $PART = s ]; then
+  # where an edit's Renderer.update goes on the GPU's host (benchmarks/profile_update.py), frames on and off
+  for f in on off; do
+    at head 80 profile-clustered-move-$f python3 benchmarks/profile_update.py --scene clustered --n ${N:-10000} --size $S --edit move --frames $f
+  done
+  at head 80 profile-clustered-add python3 benchmarks/profile_update.py --scene clustered --n ${N:-10000} --size $S --edit add
+  at head 150 profile-100k-add python3 benchmarks/profile_update.py --scene mixed --n ${M:-100000} --size $S --edit add
 elif [ $PART = f ]; then
   # 14: 100000 objects, now and at the session's start; then the CPU side alone on this host
   at head 150 mixed-100k $B --frames ${F:-20} --scenes mixed --n ${N:-100000} --floor on --modes copper --json $O/mixed-100k.json
