@@ -116,6 +116,11 @@ elif [ $PART = s ]; then
   done
   at head 80 profile-clustered-add python3 benchmarks/profile_update.py --scene clustered --n ${N:-10000} --size $S --edit add
   at head 150 profile-100k-add python3 benchmarks/profile_update.py --scene mixed --n ${M:-100000} --size $S --edit add
+elif [ $PART = t ]; then
+  # two more march and shadow variants against the interpreter as it is (benchmarks/gpu_variants.py), twice
+  for i in 1 2; do
+    at head 150 variants-$i python3 benchmarks/gpu_variants.py --size $S --frames ${F:-50} --cases mixed:1000,clustered:${N:-10000},mixed:${N:-10000} --variants current,relaxed,shadow-far
+  done
 elif [ $PART = f ]; then
   # 14: 100000 objects, now and at the session's start; then the CPU side alone on this host
   at head 150 mixed-100k $B --frames ${F:-20} --scenes mixed --n ${N:-100000} --floor on --modes copper --json $O/mixed-100k.json

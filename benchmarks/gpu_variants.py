@@ -29,13 +29,40 @@ VARIANTS = {
     "unboxed": [("return boxed_distance(i, primitive_distance(kind, node_local(i, p), insts[i].p0) * insts[i].misc.x, "
                  "p);", "return primitive_distance(kind, node_local(i, p), insts[i].p0) * insts[i].misc.x;")],
 }
+# over-relaxed sphere tracing (Keinert et al. 2014): march steps of 1.2 d, back to the plain step where the
+# stride's sphere and the last one part (lavapipe's counts: 12 % fewer march steps, 4 % fewer evaluations)
+MARCH_HIT = """            if (d < 1e-4 * t + 1e-6 * size || spent) {"""
+MARCH_ON = """            } else {
+                t += d;
+                missed = t > t_end || steps >= params.max_steps;
+            }"""
+VARIANTS["relaxed"] = [
+    ("    var missed = t > t_end;\n", "    var missed = t > t_end;\n    var omega = 1.2;\n    var stride = 0.0;\n"
+     "    var prev_d = 0.0;\n"),
+    (MARCH_HIT, """            if (d + prev_d < stride) {
+                t += prev_d - stride;
+                stride = 0.0;
+                omega = 1.0;
+            } else if (d < 1e-4 * t + 1e-6 * size || spent) {"""),
+    (MARCH_ON, """            } else {
+                stride = select(d, omega * d, t + omega * d <= t_end);
+                prev_d = d;
+                t += stride;
+                missed = t > t_end || steps >= params.max_steps;
+            }"""),
+]
+# shadow rays past what reach() keeps: where the scene is d > 2 reach away, every point of the next d -
+# reach is at least reach away and darkens nothing, so the step may be that long instead of reach
+VARIANTS["shadow-far"] = [("    (*sh).t += clamp(near, 0.02 * reach(), reach());",
+                           "    (*sh).t += max(clamp(near, 0.02 * reach(), reach()), d - reach());")]
 CELLS = {"cells-32": 32}  # grid.CELLS_PER_PRIMITIVE for a variant
 DEFAULT_CELLS = grid.CELLS_PER_PRIMITIVE
 STACK_4 = 3
 
 
 def renderer(edits, count=False):
-    r = Renderer(accelerate=True)
+    r = Renderer(accelerate=True, count=count)
+    r.specialiser = None  # (every variant interprets: a specialised pipeline would not be the variant)
     code = shaders.source("render.wgsl")
     for a, b in edits:
         assert a in code, a
