@@ -71,7 +71,6 @@ def renderer(edits, count=False):
     r.pipeline = r.device.create_compute_pipeline(layout="auto", compute={
         "module": m, "entry_point": "render",
         "constants": {**r.scene.constants, "COUNT_EVALUATIONS": float(count)}})
-    r.counting = count
     return r
 
 

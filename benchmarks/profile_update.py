@@ -1,16 +1,16 @@
 """Where Renderer.update's time goes in an edit as the modeler makes it (the edit, the update, the frame
-drawn and waited for), by cProfile around the updates only: ``--edit move`` moves the bench's drag target
-(by 0.1 and back), ``add`` adds a sphere at the camera's target and deletes it again."""
+drawn and waited for), by cProfile around the updates only: the bench's edit sequence
+(``copper.bench.edits.edit_steps``), its moves alone (``--edit move``) or its adds and deletes (``add``);
+the first four are not counted."""
 import argparse
 import cProfile
 import pstats
 import time
 
 from copper.bench import scenes
-from copper.bench.edits import drag_target
+from copper.bench.edits import edit_steps
 from copper.gpu.device import sync
 from copper.gpu.renderer import Renderer
-from copper.scene import Sphere
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--scene", default="clustered")
@@ -21,6 +21,7 @@ ap.add_argument("--reps", type=int, default=20)
 ap.add_argument("--top", type=int, default=25)
 ap.add_argument("--frames", choices=("on", "off"), default="on", help="a frame drawn after each update")
 a = ap.parse_args()
+KINDS = {"move": ("move",), "add": ("add", "delete")}  # (edit_steps' kinds each --edit times)
 size = tuple(int(v) for v in a.size.split("x"))
 scene = scenes.build(a.scene, a.n, True, size)
 r = Renderer()
@@ -37,27 +38,16 @@ r.resize(size)
 r.update(scene)
 frame()
 r.settle()
-target, start = drag_target(scene), drag_target(scene).position
-added = []
-
-
-def edit(i):
-    if a.edit == "move":
-        target.position = (start[0] + (0.1 if i % 2 == 0 else 0.0), *start[1:])
-    elif i % 2 == 0:
-        added.append(scene.add(Sphere(0.5, position=tuple(scene.camera.target))))
-    else:
-        scene.remove(added.pop())
-
-
 
 
 def run(profile):
     spent = []
-    for i in range(4 + a.reps):
-        edit(i)
+    for kind, edit in edit_steps(r, scene, 4 + a.reps):
+        if kind not in KINDS[a.edit]:
+            continue
+        edit()
         t0 = time.perf_counter()
-        if i >= 4 and profile:
+        if profile and len(spent) >= 4:
             prof.enable()
         r.update(scene)
         prof.disable()

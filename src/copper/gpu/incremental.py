@@ -939,7 +939,7 @@ def _splice(cells: world_grid.Grid, w0, wdims, counts: np.ndarray, table: np.nda
         if len(moved_clear):  # (the cells whose clear distance changed)
             cleared = (moved_clear.min(axis=0) + c0, moved_clear.max(axis=0) + c0)
             at_cells = np.ravel_multi_index(tuple((moved_clear + c0).T), tuple(plan.dims))
-            changed += _word_ranges(4 * np.sort(at_cells), 4)
+            changed += _word_ranges(4 * at_cells, 4)
         view[...] = clear.view(np.uint32)
     live = (len(cells.words) - table_at) // 2 - cells.dead
     if cells.dead > max(DEAD_LEAST, DEAD_SHARE * live):  # (rarely: a few thousand edits at 100000)
@@ -955,7 +955,7 @@ GAP = 64  # words between two changed ranges below which they are uploaded as on
 
 
 def _word_ranges(starts: np.ndarray, size: int) -> list[tuple[int, int]]:
-    """Half-open word ranges covering the items of ``size`` words at the sorted ``starts``, those less
+    """Half-open word ranges covering the items of ``size`` words at ``starts`` (in any order), those less
     than GAP words apart in one."""
     if not len(starts):
         return []
