@@ -415,6 +415,25 @@ def test_partial_frames_after_random_edits_are_the_full_frames(seed):
     assert len(kinds) >= 6, kinds  # (most edits are patched, the view unchanged: drawn partially)
 
 
+def test_moving_the_object_that_bounds_the_scene_a_little_keeps_the_grid_and_draws_partially():
+    """The object at the scene's edge moved a little out and back (the bounds move each time): the grid
+    keeps its cells (it was laid out with half a cell to spare), the view keeps its rounded box, so each
+    frame is partial and bit for bit the full frame. Before, the move out regrew the grid and both moves
+    redrew every pixel."""
+    scene = scenes.build("mixed", 1200, True, PARTIAL_SIZE)
+    lo, hi = encode(scene, flat=True).bounds
+    edge = scene.add(Sphere(0.8, position=(lo[0] - 0.5, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2)))
+    partial, full = _renderers()
+    _same_frames(_drawn(partial, scene), _drawn(full, scene), "first")
+    dims, box = partial.scene.cells.dims, partial.view.box_lo.copy()
+    start = edge.position
+    for dx in (-0.05, 0.0, 0.04):
+        edge.position = (start[0] + dx, *start[1:])
+        _same_frames(_drawn(partial, scene), _drawn(full, scene), dx)
+        assert partial.scene.last_update == "patched" and partial.partial, dx
+        assert partial.scene.cells.dims == dims and np.array_equal(partial.view.box_lo, box), dx
+
+
 def test_a_partial_frame_redraws_every_pixel_an_edit_changed_and_few_others():
     """A move (its shadow on the floor and the objects below), an add and a delete: the pixels a partial
     frame keeps (marked beforehand) are none of those that differ from the frame before, and most of the

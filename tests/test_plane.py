@@ -81,7 +81,10 @@ def test_in_a_union_the_view_follows_the_bounded_part():
     program = encode(scene, flat=True)
     assert program.unbounded and np.allclose(program.bounds[0], lo) and np.allclose(program.bounds[1], hi)
     grid = world_grid.build(program)
-    assert grid.cells > 1 and np.allclose(grid.origin, lo)  # the world grid covers the bounded part
+    # the world grid covers the bounded part, with half a cell to spare on each side
+    top = grid.origin + np.asarray(grid.dims) * grid.cell
+    assert grid.cells > 1 and np.allclose(lo - grid.origin, top - hi)
+    assert (0.3 * grid.cell < lo - grid.origin).all() and (lo - grid.origin < grid.cell).all()
     assert world_grid.typical_size(program) == pytest.approx(0.75)  # the median of 1 and 0.5: no plane in it
     # framing: the plane adds nothing to frame
     bounded = Scene.of(copper.group(*[c.copy() for c in scene.root.children[1:]]))

@@ -231,9 +231,12 @@ def plan(program: Program, exact_within: float = 0.0, frame: Frame | None = None
     if items is None or program.bounds is None or len(items) < 2:
         return None
     if frame is None:
-        lo = np.asarray(program.bounds[0], np.float64)
-        dims, cell = layout(lo, np.asarray(program.bounds[1], np.float64), items.primitives,
-                            max(shadow_reach(program), exact_within))
+        lo, hi = (np.asarray(b, np.float64) for b in program.bounds)
+        least = max(shadow_reach(program), exact_within)
+        # (laid out over the bounds grown by half a cell: an edit that moves them by less keeps the cells)
+        pad = 0.5 * layout(lo, hi, items.primitives, least)[1]
+        lo = lo - pad
+        dims, cell = layout(lo, hi + pad, items.primitives, least)
     else:
         lo, cell, dims = frame
     margin = max(float(cell.max()), shadow_reach(program), exact_within)

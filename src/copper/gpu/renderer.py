@@ -68,6 +68,11 @@ AO_RADIUS = 0.4
 FAR = 100.0  # the floor reaches this many times the scene's size or the eye's distance
 FLOOR_BELOW = 1.0  # where the scene has no box, the floor lies this far below the camera's target, in ...
 EMPTY_SIZE = 4.0  # ... the size an empty scene is taken to have (world units, or the camera's distance)
+# The view's box is the scene's bounds rounded out to a lattice of about 1 / VIEW_STEPS of their diagonal (a
+# power of two): an edit that moves the bounds by less than a step leaves it, and every parameter that comes
+# from it (the light placed by the box, the floor's reach, the march's span), as it was, so that its frame
+# is partial. Without it, a move of the object that bounds the scene redrew every pixel.
+VIEW_STEPS = 64
 
 
 def srgb_to_linear(c) -> np.ndarray:
@@ -134,6 +139,8 @@ class View:
     independent of the scene's scale (0.001 to 10000 units alike)."""
 
     size: float  # the scene's size: its box's diagonal
+    box_lo: np.ndarray  # the box the march and the shadows are bounded by (``view_box``), empty (lo > hi) ...
+    box_hi: np.ndarray  # ... where the scene has none
     far: float  # the floor and the march end there
     floor: float  # the floor's height
     grid: float  # the floor's grid spacing: a power of 10
@@ -150,17 +157,27 @@ class View:
             size = EMPTY_SIZE * min(cam.distance, 1e6) / 10.0
             centre, low = np.asarray(cam.target, float), float(cam.target[1]) - FLOOR_BELOW * size / EMPTY_SIZE
             reach, unit = size / EMPTY_SIZE, size / EMPTY_SIZE
+            box = np.ones(3), -np.ones(3)
         else:
-            lo, hi = (np.asarray(b, float) for b in bounds)
-            size, centre, low = max(float(np.linalg.norm(hi - lo)), 1e-12), (lo + hi) / 2, float(lo[1])
+            # (the floor stands at the surface's lowest point itself, not the rounded box's)
+            low = float(bounds[0][1])
+            box = view_box(*bounds)
+            size, centre = max(float(np.linalg.norm(box[1] - box[0])), 1e-12), (box[0] + box[1]) / 2
         floor = low if r.floor_height is None else r.floor_height
         eye_to = float(np.linalg.norm(cam.eye() - centre))
         # (the typical size to 2^(1/8): an edit that moves the median a little leaves the occlusion, and so
         # every pixel away from it, as it was: a partial frame)
         unit = 2.0 ** (round(8 * math.log2(max(unit, 1e-30))) / 8)
         ao_radius = min(r.ao_radius if r.ao_radius is not None else AO_RADIUS * unit, reach)
-        return cls(size, FAR * max(size, eye_to), floor, 10.0 ** math.floor(math.log10(size / 4)), reach,
-                   ao_radius, scene.light.placed(bounds))
+        return cls(size, *box, FAR * max(size, eye_to), floor, 10.0 ** math.floor(math.log10(size / 4)), reach,
+                   ao_radius, scene.light.placed(None if bounds is None else box))
+
+
+def view_box(lo, hi) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds ``lo .. hi`` rounded out to the lattice of VIEW_STEPS to their diagonal (View.box_lo)."""
+    lo, hi = np.asarray(lo, np.float64), np.asarray(hi, np.float64)
+    step = 2.0 ** round(math.log2(max(float(np.linalg.norm(hi - lo)), 1e-12) / VIEW_STEPS))
+    return np.floor(lo / step) * step, np.ceil(hi / step) * step
 
 
 class Renderer:
@@ -302,11 +319,11 @@ class Renderer:
         if self.partial:
             boxes = self._dirty or [(np.full(3, 1e20), np.full(3, -1e20))]  # (none: no pixel redrawn)
             lo, hi = np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
-            if program.bounds is not None:  # (the field is read only this near the scene's box: the march in
+            if program.bounds is not None:  # (the field is read only this near the view's box: the march in
                 # the box, the shadow within reach of it, the floor's occlusion taps within 3 radii)
                 pad = self.view.reach + 3 * self.view.ao_radius + 2e-3 * self.view.size
-                lo = np.maximum(lo, np.subtract(program.bounds[0], pad))
-                hi = np.minimum(hi, np.add(program.bounds[1], pad))
+                lo = np.maximum(lo, self.view.box_lo - pad)
+                hi = np.minimum(hi, self.view.box_hi + pad)
             params["dirty_lo"][:3], params["dirty_hi"][:3] = lo, hi
             # (the normal's taps, the shadow ray's start off the surface, the occlusion's taps)
             params["dirty_lo"][3] = self.view.ao_radius + 2e-3 * self.view.reach + 1e-5 * self.view.size
@@ -331,7 +348,7 @@ class Renderer:
         u["light_pos"][:3], u["light_pos"][3] = view.light, r.softness
         u["light_color"][:3] = srgb_to_linear(scene.light.color)
         u["bg_top"][:3], u["bg_bottom"][:3] = srgb_to_linear(r.background_top), srgb_to_linear(r.background_bottom)
-        u["box_lo"][:3], u["box_hi"][:3] = (box if box is not None else ((1.0, 1.0, 1.0), (-1.0, -1.0, -1.0)))
+        u["box_lo"][:3], u["box_hi"][:3] = view.box_lo, view.box_hi
         u["box_hi"][3] = view.size
         u["scale"] = view.grid, view.far, view.reach, view.floor
         u["shade"] = r.exposure, r.ambient, r.ambient_occlusion, view.ao_radius
