@@ -12,7 +12,7 @@ set -u
 PART=${1:-a}
 O=$OUT/gpu3$PART; mkdir -p $O
 R=${ROOT:-/tmp/gs}; rm -rf $R
-for d in head base old buffer start start6 start7; do [ -f .gpu/$d.tar ] && mkdir -p $R/$d && tar xf .gpu/$d.tar -C $R/$d; done
+for d in head base old buffer start start6 start7 start8; do [ -f .gpu/$d.tar ] && mkdir -p $R/$d && tar xf .gpu/$d.tar -C $R/$d; done
 cd $R/head; export PYTHONPATH=/tmp/site:$R/head/src
 python3 -c "import wgpu; print(wgpu.gpu.request_adapter_sync(power_preference='high-performance').info)" > $O/adapter.txt 2>&1
 nvidia-smi >> $O/adapter.txt 2>&1
@@ -121,6 +121,14 @@ elif [ $PART = t ]; then
   for i in 1 2; do
     at head 150 variants-$i python3 benchmarks/gpu_variants.py --size $S --frames ${F:-50} --cases mixed:1000,clustered:${N:-10000},mixed:${N:-10000} --variants current,relaxed,shadow-far
   done
+elif [ $PART = u ]; then
+  # the eighth session's: the view's rounded box and the grid's spare half cell (head: main as it lands)
+  # against the session's start (start8: git archive 9674114); the bench's rows with edits at 10000 and
+  # 100000, one process of each tree, alternately
+  E="$B --frames ${F:-30} --scenes row,mixed,clustered --n ${N:-10000} --floor on --modes copper"
+  at head 120 edits-10k-head $E; at start8 120 edits-10k-start8 $E
+  M="$B --frames ${F:-20} --scenes mixed,clustered --n ${M:-100000} --floor on --modes copper"
+  at head 150 edits-100k-head $M; at start8 150 edits-100k-start8 $M
 elif [ $PART = f ]; then
   # 14: 100000 objects, now and at the session's start; then the CPU side alone on this host
   at head 150 mixed-100k $B --frames ${F:-20} --scenes mixed --n ${N:-100000} --floor on --modes copper --json $O/mixed-100k.json
