@@ -129,6 +129,17 @@ elif [ $PART = u ]; then
   at head 120 edits-10k-head $E; at start8 120 edits-10k-start8 $E
   M="$B --frames ${F:-20} --scenes mixed,clustered --n ${M:-100000} --floor on --modes copper"
   at head 150 edits-100k-head $M; at start8 150 edits-100k-start8 $M
+elif [ $PART = v ]; then
+  # the eighth session's second: u again after the view's box was rounded per axis (the row of 10000 drew
+  # 10 times slower with a box rounded by the diagonal), twice each at 10000; where a clustered 100000
+  # edit's time goes (benchmarks/edit_breakdown.py, the GPU kept busy)
+  E="$B --frames ${F:-30} --scenes row,mixed,clustered --n ${N:-10000} --floor on --modes copper"
+  for i in 1 2; do at head 120 edits-10k-head-$i $E; at start8 120 edits-10k-start8-$i $E; done
+  M="$B --frames ${F:-20} --scenes clustered --n ${M:-100000} --floor on --modes copper"
+  at head 120 edits-100k-head $M; at start8 120 edits-100k-start8 $M
+  for w in head start8; do
+    at $w 120 breakdown-c100k-$w python3 $R/head/benchmarks/edit_breakdown.py --scene clustered --n ${M:-100000} --size $S --reps 5 --drag 20 --ways busy
+  done
 elif [ $PART = f ]; then
   # 14: 100000 objects, now and at the session's start; then the CPU side alone on this host
   at head 150 mixed-100k $B --frames ${F:-20} --scenes mixed --n ${N:-100000} --floor on --modes copper --json $O/mixed-100k.json

@@ -422,7 +422,8 @@ def test_moving_the_object_that_bounds_the_scene_a_little_keeps_the_grid_and_dra
     redrew every pixel."""
     scene = scenes.build("mixed", 1200, True, PARTIAL_SIZE)
     lo, hi = encode(scene, flat=True).bounds
-    edge = scene.add(Sphere(0.8, position=(lo[0] - 0.5, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2)))
+    # (its lowest x halfway between the view box's lattice lines, whatever their step from 1/4 to 1)
+    edge = scene.add(Sphere(0.8, position=(np.floor(lo[0] - 1.3) + 0.925, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2)))
     partial, full = _renderers()
     _same_frames(_drawn(partial, scene), _drawn(full, scene), "first")
     dims, box = partial.scene.cells.dims, partial.view.box_lo.copy()
@@ -432,6 +433,19 @@ def test_moving_the_object_that_bounds_the_scene_a_little_keeps_the_grid_and_dra
         _same_frames(_drawn(partial, scene), _drawn(full, scene), dx)
         assert partial.scene.last_update == "patched" and partial.partial, dx
         assert partial.scene.cells.dims == dims and np.array_equal(partial.view.box_lo, box), dx
+
+
+@pytest.mark.parametrize("lo, hi", [((-10000.0, -1.0, -1.0), (10000.0, 1.0, 1.0)),  # a long row
+                                    ((0.3, -2e-3, 5.0), (0.7, 2e-3, 5.25)), ((1e4, 1e4, 1e4), (1e4, 1e4, 1e4))])
+def test_the_views_box_holds_the_bounds_and_stays_as_thin_as_they_are(lo, hi):
+    """Rounded along each axis by its own extent: a long row's box is not 300 units tall (rounded by the
+    diagonal it was, and the row of 10000 drew 10 times slower); a point stays a point."""
+    from copper.gpu.renderer import VIEW_STEPS, view_box
+    lo, hi = np.array(lo), np.array(hi)
+    box_lo, box_hi = view_box(lo, hi)
+    extent = hi - lo
+    assert (box_lo <= lo).all() and (box_hi >= hi).all()
+    assert (lo - box_lo <= 1.5 * extent / VIEW_STEPS).all() and (box_hi - hi <= 1.5 * extent / VIEW_STEPS).all()
 
 
 def test_a_partial_frame_redraws_every_pixel_an_edit_changed_and_few_others():

@@ -68,10 +68,11 @@ AO_RADIUS = 0.4
 FAR = 100.0  # the floor reaches this many times the scene's size or the eye's distance
 FLOOR_BELOW = 1.0  # where the scene has no box, the floor lies this far below the camera's target, in ...
 EMPTY_SIZE = 4.0  # ... the size an empty scene is taken to have (world units, or the camera's distance)
-# The view's box is the scene's bounds rounded out to a lattice of about 1 / VIEW_STEPS of their diagonal (a
-# power of two): an edit that moves the bounds by less than a step leaves it, and every parameter that comes
-# from it (the light placed by the box, the floor's reach, the march's span), as it was, so that its frame
-# is partial. Without it, a move of the object that bounds the scene redrew every pixel.
+# The view's box is the scene's bounds rounded out, along each axis, to a lattice of a power of two near
+# 1 / VIEW_STEPS of their extent there: an edit that moves the bounds by less than a step leaves it, and
+# every parameter that comes from it (the light placed by the box, the floor's reach, the march's span), as
+# it was, so that its frame is partial. Without it, a move of the object that bounds the scene redrew
+# every pixel.
 VIEW_STEPS = 64
 
 
@@ -174,9 +175,10 @@ class View:
 
 
 def view_box(lo, hi) -> tuple[np.ndarray, np.ndarray]:
-    """Bounds ``lo .. hi`` rounded out to the lattice of VIEW_STEPS to their diagonal (View.box_lo)."""
+    """Bounds ``lo .. hi`` rounded out, along each axis, to the lattice of about 1 / VIEW_STEPS of their
+    extent along it (a power of two; View.box_lo): a long row's box stays as thin as the row."""
     lo, hi = np.asarray(lo, np.float64), np.asarray(hi, np.float64)
-    step = 2.0 ** round(math.log2(max(float(np.linalg.norm(hi - lo)), 1e-12) / VIEW_STEPS))
+    step = 2.0 ** np.round(np.log2(np.maximum(hi - lo, 1e-30) / VIEW_STEPS))
     return np.floor(lo / step) * step, np.ceil(hi / step) * step
 
 
