@@ -135,8 +135,8 @@ elif [ $PART = v ]; then
   # edit's time goes (benchmarks/edit_breakdown.py, the GPU kept busy)
   E="$B --frames ${F:-30} --scenes row,mixed,clustered --n ${N:-10000} --floor on --modes copper"
   for i in 1 2; do at head 120 edits-10k-head-$i $E; at start8 120 edits-10k-start8-$i $E; done
-  M="$B --frames ${F:-20} --scenes clustered --n ${M:-100000} --floor on --modes copper"
-  at head 120 edits-100k-head $M; at start8 120 edits-100k-start8 $M
+  C="$B --frames ${F:-20} --scenes clustered --n ${M:-100000} --floor on --modes copper"
+  at head 120 edits-100k-head $C; at start8 120 edits-100k-start8 $C
   for w in head start8; do
     at $w 120 breakdown-c100k-$w python3 $R/head/benchmarks/edit_breakdown.py --scene clustered --n ${M:-100000} --size $S --reps 5 --drag 20 --ways busy
   done
