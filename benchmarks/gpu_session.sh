@@ -140,6 +140,14 @@ elif [ $PART = v ]; then
   for w in head start8; do
     at $w 120 breakdown-c100k-$w python3 $R/head/benchmarks/edit_breakdown.py --scene clustered --n ${M:-100000} --size $S --reps 5 --drag 20 --ways busy
   done
+elif [ $PART = w ]; then
+  # the eighth session's third: clustered 100000's add and delete as the bench makes them (bench) and with
+  # the GPU kept busy (busy), each edit's pass timed, main (head) against start8, the clocks logged beside
+  clocks 50
+  for w in head start8; do
+    at $w 150 breakdown-c100k-bench-$w python3 $R/head/benchmarks/edit_breakdown.py --scene clustered --n ${M:-100000} --size $S --reps 5 --drag 5 --ways bench,busy
+  done
+  pkill -f "nvidia-smi --query-gpu" || true
 elif [ $PART = f ]; then
   # 14: 100000 objects, now and at the session's start; then the CPU side alone on this host
   at head 150 mixed-100k $B --frames ${F:-20} --scenes mixed --n ${N:-100000} --floor on --modes copper --json $O/mixed-100k.json
