@@ -12,7 +12,7 @@ set -u
 PART=${1:-a}
 O=$OUT/gpu3$PART; mkdir -p $O
 R=${ROOT:-/tmp/gs}; rm -rf $R
-for d in head base old buffer start start6 start7 start8; do [ -f .gpu/$d.tar ] && mkdir -p $R/$d && tar xf .gpu/$d.tar -C $R/$d; done
+for d in head base old buffer start start6 start7 start8 start9; do [ -f .gpu/$d.tar ] && mkdir -p $R/$d && tar xf .gpu/$d.tar -C $R/$d; done
 cd $R/head; export PYTHONPATH=/tmp/site:$R/head/src
 python3 -c "import wgpu; print(wgpu.gpu.request_adapter_sync(power_preference='high-performance').info)" > $O/adapter.txt 2>&1
 nvidia-smi >> $O/adapter.txt 2>&1
@@ -148,6 +148,54 @@ elif [ $PART = w ]; then
     at $w 150 breakdown-c100k-bench-$w python3 $R/head/benchmarks/edit_breakdown.py --scene clustered --n ${M:-100000} --size $S --reps 5 --drag 5 --ways bench,busy
   done
   pkill -f "nvidia-smi --query-gpu" || true
+elif [ $PART = x ]; then
+  # the ninth session's first: is an edit's CPU side on a GPU host slower than on the 2-core machine for its
+  # CPU or for its page faults (benchmarks/host_probe.py)? glibc told to keep freed memory (G) or not,
+  # alternately: the CPU side alone, then the bench's rows with edits at 10000
+  G="env MALLOC_MMAP_THRESHOLD_=1073741824 MALLOC_TRIM_THRESHOLD_=4294967295 MALLOC_TOP_PAD_=268435456"
+  at head 60 probe python3 benchmarks/host_probe.py; at head 60 probe-g $G python3 benchmarks/host_probe.py
+  C="python3 benchmarks/bench_edit_cpu.py --n 10000 --scenes mixed,clustered --reps 6 --drag 10"
+  for i in 1 2; do at head 120 cpu-$i $C; at head 120 cpu-g-$i $G $C; done
+  E="$B --frames ${F:-30} --scenes mixed,clustered --n ${N:-10000} --floor on --modes copper"
+  for i in 1 2; do at head 120 edits-$i $E; at head 120 edits-g-$i $G $E; done
+elif [ $PART = y ]; then
+  # the ninth session's second: what the first sample's stores cost (benchmarks/frame_cost.py: the id, depth
+  # and id, the mean, all three skipped) on issue 18's smallest rows against seed-compute, twice
+  K="--sizes $S --cases row:1:off,row:5:off,row:1:on --modes copper,seed-compute,copper:fused --rounds 5 --frames ${F:-30}"
+  for i in 1 2; do for v in current no-id no-depth-id no-mean colour-only; do
+    at head 60 stores-$v-$i python3 benchmarks/frame_cost.py --variant $v -- $K
+  done; done
+elif [ $PART = z ]; then
+  # the ninth session's third: the row of 1's other parts (frame_cost.py: a constant frame, no sRGB, no
+  # shadow ray, no occlusion), three times (y's first pass ran at a fifth of the clock)
+  K="--sizes $S --cases row:1:off,row:1:on --modes copper,seed-compute,copper:fused,copper:split --rounds 5 --frames ${F:-30}"
+  for i in 1 2 3; do for v in current const no-srgb no-shadow no-ao colour-only; do
+    at head 60 parts-$v-$i python3 benchmarks/frame_cost.py --variant $v -- $K
+  done; done
+elif [ $PART = s2 ]; then
+  # the ninth session's fourth: the unrolled pipeline's parts in loops of their own (straight) against the
+  # phases' one loop (benchmarks/unrolled_loops.py, forced unrolled, one process), twice; then the whole
+  # choice against seed-compute (fixed_cost.py) on issue 18's rows, twice
+  U="python3 benchmarks/unrolled_loops.py $S row:1:off,row:5:off,row:20:off,row:50:off,row:1:on,row:5:on,row:20:on,row:50:on,mixed:5:on,mixed:20:on,mixed:50:on ${F:-30} 5"
+  at head 150 loops-1 $U; at head 150 loops-2 $U
+  K="--sizes $S --cases row:1:off,row:5:off,row:20:off,row:50:off,row:1:on,row:5:on,row:20:on,row:50:on --modes copper,seed-compute --rounds 5 --frames ${F:-30}"
+  at head 100 row-1 python3 benchmarks/fixed_cost.py $K; at start9 100 row-start9-1 python3 benchmarks/fixed_cost.py $K
+  at head 100 row-2 python3 benchmarks/fixed_cost.py $K; at start9 100 row-start9-2 python3 benchmarks/fixed_cost.py $K
+elif [ $PART = s3 ]; then
+  # the ninth session's last: issue 18's rows and the mixed scene against seed-compute with the straight
+  # pipeline raced in (head) and without (start9: be33797, the session's start), twice; the race's
+  # choice on the row of 1 in five processes; the large scenes' frames, both trees
+  K="--sizes $S --cases row:1:off,row:5:off,row:20:off,row:50:off,row:200:off,row:1:on,row:5:on,row:20:on,row:50:on,row:200:on --modes copper,seed-compute --rounds 5 --frames ${F:-30}"
+  for i in 1 2; do at head 100 row-$i python3 benchmarks/fixed_cost.py $K; at start9 100 row-start9-$i python3 benchmarks/fixed_cost.py $K; done
+  for i in 1 2 3 4 5; do at head 60 race-$i python3 benchmarks/fixed_cost.py --sizes $S --cases row:1:off,row:5:on,mixed:5:off --modes copper,seed-compute --rounds 3 --frames ${F:-30}; done
+  at head 150 spec $B --frames ${F:-30} --scenes row,mixed --n 1,5,20,50,200 --floor off,on --modes copper,seed-compute --seed-max-n 200 --no-edits --json $O/spec.json
+  L="$B --frames ${F:-30} --scenes mixed,clustered --n 1000,10000 --floor on --modes copper --no-edits"
+  at head 150 large $L; at start9 150 large-start9 $L
+elif [ $PART = s4 ]; then
+  # the ninth session's race at the frame's own size (a GPU's small frames): the row of 1 and 5 and the
+  # mixed scene of 5 against seed-compute in eight processes (s3's race picked the slower pipeline in 3 of 8)
+  for i in 1 2 3 4 5 6 7 8; do at head 60 race-$i python3 benchmarks/fixed_cost.py --sizes $S --cases row:1:off,row:5:off,row:1:on,row:5:on,mixed:5:off --modes copper,seed-compute --rounds 3 --frames ${F:-30}; done
+  at head 150 spec $B --frames ${F:-30} --scenes row,mixed --n 1,5,20,50,200 --floor off,on --modes copper,seed-compute --seed-max-n 200 --no-edits --json $O/spec.json
 elif [ $PART = f ]; then
   # 14: 100000 objects, now and at the session's start; then the CPU side alone on this host
   at head 150 mixed-100k $B --frames ${F:-20} --scenes mixed --n ${N:-100000} --floor on --modes copper --json $O/mixed-100k.json

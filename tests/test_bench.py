@@ -134,7 +134,7 @@ def test_run_rows_carry_the_fields_and_positive_numbers():
     # the move of the middle sphere keeps the scene's box and the view: its frame is partial
     assert all(1 / 3 <= r["edit_partial"] <= 1 for r in copper)
     # settled: a specialised pipeline draws the timed frames (at least the kinds one: spheres only)
-    assert all(r["pipeline"].split()[0] in ("kinds", "narrow", "unrolled") for r in copper)
+    assert all(r["pipeline"].split()[0] in ("kinds", "narrow", "unrolled", "straight") for r in copper)
     assert all(r["pipeline"] is None for r in done if r["mode"] != "copper")
     assert all(r["still_ms"] is None for r in done if r["mode"] != "copper")
     evals = {(r["n"], r["mode"]): r["evals_per_px"] for r in done if r["mode"] in ("copper", "brute")}

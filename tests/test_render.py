@@ -10,6 +10,7 @@ from random_scenes import random_scene
 
 import copper
 from copper.examples import load_example
+from copper.gpu import specialise
 from copper.gpu.renderer import Renderer
 from copper.scene import Camera, Group, Scene
 from copper.sdf import shape_bounds
@@ -264,6 +265,7 @@ def test_the_fused_pass_draws_where_it_wins_the_race_of_short_frames(monkeypatch
     scene = Scene(Group(children=[copper.sphere(1, id=7)]), camera=Camera(distance=6))
     raced = []
     monkeypatch.setattr(Renderer, "_race_frames", lambda self, split, fused: raced.append(fused) or True)
+    monkeypatch.setattr(specialise, "STRAIGHT_INSTRUCTIONS", 0)  # (no straight pipeline: the unrolled one races alone)
     monkeypatch.setattr(Renderer, "FUSE_SECONDS", 0.0)  # no frame is short enough: never raced, never built
     r = Renderer()
     r.render(scene, (64, 48))

@@ -108,14 +108,14 @@ def test_undo_finds_its_pipeline_and_large_scenes_get_the_kinds_one():
     r = Renderer()
     r.specialiser.race = lambda special, base: True
     scene = Scene(Group(children=[copper.sphere(1)]), camera=Camera(distance=6))
-    _specialised(r, scene)
+    _specialised(r, scene, variant=specialise.STRAIGHT)  # (every race won: the last, the straight one's, too)
     first = r.active_pipeline()
     extra = scene.root.add(copper.box((0.5, 0.5, 0.5), position=(1.5, 0, 0)))
     r.render(scene, SIZE)
     assert r.active_pipeline() is r.pipeline  # a new structure: the interpreter until it is built
     scene.root.children.remove(extra)  # undo
     r.render(scene, SIZE)
-    assert r.active_pipeline() is first and len(r.specialiser.entries) == 3  # its kinds, narrow and unrolled ones
+    assert r.active_pipeline() is first and len(r.specialiser.entries) == 4  # its kinds, narrow, unrolled, straight
     narrow = next(e.future.result() for (v, _), e in r.specialiser.entries.items() if v == specialise.NARROW)
     big = Scene(Group(children=[copper.sphere(0.1, position=(i * 0.3, 0, 0))
                                 for i in range(specialise.MAX_INSTRUCTIONS + 1)]))
@@ -123,7 +123,7 @@ def test_undo_finds_its_pipeline_and_large_scenes_get_the_kinds_one():
     # spheres only, moved only and in a union, as before: the narrowed kinds pipeline draws at once, and
     # none is unrolled
     assert r.active_pipeline() is narrow
-    assert r.settle() is True and r.active_pipeline() is narrow and len(r.specialiser.entries) == 3
+    assert r.settle() is True and r.active_pipeline() is narrow and len(r.specialiser.entries) == 4
 
 
 def test_nothing_is_built_until_the_structure_is_still(monkeypatch):
@@ -134,7 +134,8 @@ def test_nothing_is_built_until_the_structure_is_still(monkeypatch):
     assert r.active_pipeline() is r.pipeline and not r.specialiser.entries
     monkeypatch.setattr(specialise, "STABLE_S", 0.0)
     r.active_pipeline()  # the clock has run out: the builds start on the worker thread
-    assert sorted(v for v, _ in r.specialiser.entries) == [specialise.KINDS, specialise.NARROW, specialise.UNROLLED]
+    assert sorted(v for v, _ in r.specialiser.entries) == [specialise.KINDS, specialise.NARROW, specialise.STRAIGHT,
+                                                          specialise.UNROLLED]
     assert r.settle()
 
 
@@ -146,7 +147,29 @@ def test_the_race_keeps_the_kinds_pipeline_where_it_is_faster():
     r.render(scene, SIZE)
     assert r.settle() and _variant(r) == specialise.NARROW
     assert [(r.specialiser.variant(a), r.specialiser.variant(b)) for a, b in raced] == [
-        (specialise.UNROLLED, specialise.NARROW)]  # raced once, against the (narrowed) kinds pipeline
+        (specialise.UNROLLED, specialise.NARROW),  # raced once, against the (narrowed) kinds pipeline ...
+        (specialise.STRAIGHT, specialise.NARROW)]  # ... and the straight one against the winner
+
+
+@pytest.mark.parametrize("floor", [True, False])
+def test_the_straight_pipeline_draws_the_unrolled_ones_image_to_the_bit(floor):
+    # each part of a sample in a loop of its own: the same operations in the same order as the phases' loop
+    scene = Scene(Group(children=[
+        copper.sphere(1, id=3), copper.box((0.7, 0.5, 0.6), position=(0.9, 0.4, 0.2), op="subtract", k=0.15, id=4),
+        copper.torus(0.8, 0.2, position=(-0.6, -0.5, 0.3), op="union", k=0.3, id=5)]),
+        floor=floor, camera=Camera(yaw=35, pitch=25, distance=6))
+    assert encode(scene, flat=True).count <= specialise.STRAIGHT_INSTRUCTIONS
+    frames = {}
+    for variant in specialise.UNROLLED_KINDS:
+        r = Renderer()
+        r.specialiser.race = lambda special, base, r=r, v=variant: r.specialiser.variant(special) in (
+            v, specialise.UNROLLED)
+        r.render(scene, SIZE)
+        assert r.settle() and _variant(r) == variant
+        frames[variant] = [r.render(scene, SIZE, frozenset({4}), samples=2), r.render(scene, SIZE)]
+    for a, b in zip(*frames.values()):
+        assert np.array_equal(a.color, b.color) and np.array_equal(a.depth, b.depth) and np.array_equal(a.ids, b.ids)
+    assert {3, 4, 5} <= set(np.unique(a.ids)) and (0 in a.ids) == floor
 
 
 def test_the_generated_fold_has_no_loop_and_a_statement_per_instruction():
@@ -314,12 +337,37 @@ def test_the_race_repeats_a_fast_frame_so_that_the_frames_decide():
     r._offscreen = offscreen
     r.RACE_SECONDS = 1.0  # the probe's frame is far under it: the cap
     assert r._race("special") is True
-    assert calls["base"][:2] == [1, 1] and calls["special"][0] == 1  # warm-ups, then the probe
-    timed = calls["base"][2:] + calls["special"][1:]
+    assert calls["base"][:3] == [1, 1, 8] and calls["special"][0] == 1  # warm-ups, then the probe: once, 8 times
+    timed = calls["base"][3:] + calls["special"][1:]
     assert len(timed) == 2 * r.RACE_ROUNDS and set(timed) == {r.RACE_REPEAT}
     r.RACE_SECONDS = 0.0  # a frame slower than the budget: drawn once a timing
     calls = {"base": [], "special": []}
     assert r._race("special") is True and set(calls["base"] + calls["special"]) == {1}
+
+
+@pytest.mark.parametrize("each, whole", [(1e-5, True), (2e-3, False)])
+def test_the_race_is_at_the_frames_own_size_where_a_small_frame_costs_microseconds(each, whole):
+    """A frame of RACE_PIXELS that adds less than RACE_WHOLE_SECONDS to a timing (a GPU's) is raced again at
+    the frame's own size, where the pipelines' work rather than the dispatch decides; a slower one (a CPU
+    driver's) stays small."""
+    import time as _time
+
+    r = Renderer()
+    scene = Scene(Group(children=[copper.sphere(1)]), camera=Camera(distance=6))
+    r.render(scene, (400, 300))
+    sizes = []
+
+    def offscreen(pipeline, size, params):
+        sizes.append(size)
+
+        def draw(repeat=1):
+            _time.sleep(repeat * each * (0.5 if pipeline == "special" else 1.0))
+        return draw
+
+    r._offscreen = offscreen
+    assert r._race("special") is True
+    small = (round(400 * (r.RACE_PIXELS / 120000) ** 0.5), round(300 * (r.RACE_PIXELS / 120000) ** 0.5))
+    assert sizes == [small, small] + ([(400, 300), (400, 300)] if whole else [])
 
 
 def _narrowing(*nodes):

@@ -32,8 +32,9 @@ def header_lines(head: dict, info: dict | None = None) -> list[str]:
     lines.append("build s: original and seed modes: generated shader module + pipeline + first frame; copper "
                  "and brute: scene upload + first frame (copper's specialised pipeline is built after it)")
     lines.append("drawn by: copper's pipeline for the timed frames: interp (the interpreter), kinds (its switch cut "
-                 "to the scene's kinds), narrow (kinds, its fold a minimum or its maps translations alone) or "
-                 "unrolled (copper.gpu.specialise)")
+                 "to the scene's kinds), narrow (kinds, its fold a minimum or its maps translations alone), "
+                 "unrolled (the scene's fold as straight code) or straight (unrolled, each part of a sample in "
+                 "a loop of its own) (copper.gpu.specialise)")
     return lines
 
 

@@ -444,7 +444,8 @@ class Renderer:
         return (self._twin_of(base) if state else None) or base
 
     def drawn_by(self) -> str:
-        """What draws the next frame: 'interp', 'narrow', 'kinds' or 'unrolled', with ' fused' where one pass does."""
+        """What draws the next frame: 'interp', 'narrow', 'kinds', 'unrolled' or 'straight', with ' fused' where one
+        pass does."""
         pipeline = self.drawing_pipeline()
         name = (self.specialiser.variant(pipeline) if self.specialiser is not None else None) or "interp"
         return name + (" fused" if self._is_fused(pipeline) else "")
@@ -470,6 +471,10 @@ class Renderer:
     # the size at which a ready specialised pipeline is timed against the interpreter: small enough to
     # cost a fraction of a frame, large enough to hold the scene's view
     RACE_PIXELS = 160 * 100
+    # ... unless one more frame there adds less than this to a timing: then the race is at the frame's own size.
+    # On a GPU the small frame is a few microseconds of work under the dispatch's own cost, and the race picked
+    # the slower pipeline of the row of 1 in 3 of 8 processes on an H200 (ninth session)
+    RACE_WHOLE_SECONDS = 5e-5
     RACE_ROUNDS = 5
     RACE_SECONDS = 0.005  # what each timing of the race should take, by repeating the frame ...
     RACE_REPEAT = 64  # ... at most this many times (one submission)
@@ -480,18 +485,15 @@ class Renderer:
     def _race(self, special, base=None) -> bool:
         """Whether ``special`` draws the current scene faster than ``base`` (None: the interpreter): a few
         frames of each at RACE_PIXELS with the current view, interleaved, least wall time to a finished
-        frame (:meth:`_faster`). Each timing draws the frame as many times as fill about RACE_SECONDS in one
+        frame (:meth:`_faster`), or at the frame's own size where such a frame takes under
+        RACE_WHOLE_SECONDS. Each timing draws the frame as many times as fill about RACE_SECONDS in one
         submission, so that on a fast GPU, where one such frame takes microseconds, the frames rather than
         the submit and the wait decide."""
         w, h = self.size
         s = math.sqrt(self.RACE_PIXELS / max(w * h, 1))
         size = (max(1, round(w * s)), max(1, round(h * s)))
         params = self._params_now.copy()
-        params["size"] = size
         params["flags"] &= ~np.uint32(FLAG_PARTIAL)
-        draws = [self._offscreen(p, size, params) for p in (base or self.pipeline, special)]
-        for draw in draws:  # both warmed up
-            draw()
 
         def timed(draw):
             def seconds(repeat: int) -> float:
@@ -499,15 +501,32 @@ class Renderer:
                 draw(repeat)
                 return time.perf_counter() - t0
             return seconds
+        for whole in (False, True):
+            params["size"] = size
+            draws = [self._offscreen(p, size, params) for p in (base or self.pipeline, special)]
+            for draw in draws:  # both warmed up
+                draw()
+            if whole or w * h <= size[0] * size[1] or self._each(timed(draws[0]))[1] >= self.RACE_WHOLE_SECONDS:
+                break
+            size = (w, h)
         return self._faster(*map(timed, draws))
+
+    def _each(self, seconds) -> tuple[float, float]:
+        """A frame's timing drawn once (``seconds(repeat)``: submitted and waited for), and what each frame
+        more in the same submission adds (that alone where the submit and the wait are most of it)."""
+        one = seconds(1)
+        if one >= self.RACE_SECONDS:
+            return one, one
+        return one, max((seconds(8) - one) / 7, one / self.RACE_REPEAT)
 
     def _faster(self, base, other) -> bool:
         """Whether ``other`` draws faster than ``base`` (each a function of a repeat count giving seconds):
         RACE_ROUNDS timings of each, interleaved, each repeating the frame as many times as fill about
-        RACE_SECONDS (at most RACE_REPEAT, from one timing of ``base`` drawn once), least times compared:
+        RACE_SECONDS (at most RACE_REPEAT, from what a frame of ``base`` adds: :meth:`_each`), least times
+        compared:
         on a shared machine other work only ever adds to a frame, and the median of five still picked the
         slower one under a load of 9 (docs/performance.md)."""
-        repeat = int(min(self.RACE_REPEAT, max(1, self.RACE_SECONDS // max(base(1), 1e-6))))
+        repeat = int(min(self.RACE_REPEAT, max(1, self.RACE_SECONDS // max(self._each(base)[1], 1e-6))))
         times = [[], []]
         for r in range(self.RACE_ROUNDS):
             for j in (0, 1) if r % 2 else (1, 0):

@@ -47,7 +47,8 @@ def definitions() -> dict[str, str]:
     return {**program.wgsl_definitions(), **mesh_atlas.wgsl_definitions(), **profile_buffer.wgsl_definitions(),
             **modifier_records.wgsl_definitions(),
             **{n: s.wgsl() for n, s in layout.STRUCTS.items()},
-            **{n: b.wgsl() for n, b in layout.BINDINGS.items()}}
+            **{n: b.wgsl() for n, b in layout.BINDINGS.items()},
+            "straight": "false"}  # (render.wgsl's parts of a sample in one loop; copper.gpu.specialise unrolls)
 
 
 def render(text: str, values: dict[str, str]) -> str:

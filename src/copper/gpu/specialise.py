@@ -69,9 +69,15 @@ from .program import (
     Program,
 )
 
-KINDS, NARROW, UNROLLED = "kinds", "narrow", "unrolled"  # the kinds of specialised pipeline (Specialiser)
+KINDS, NARROW, UNROLLED, STRAIGHT = "kinds", "narrow", "unrolled", "straight"  # the kinds of specialised pipeline
+UNROLLED_KINDS = (UNROLLED, STRAIGHT)  # (the two that unroll the structure: in the phases' loop, in loops of their own)
 STABLE_S = 0.3  # seconds a structure stays the current one before its pipeline is built
 MAX_INSTRUCTIONS = 64  # larger structures are never specialised (docs/performance.md: where it stops paying)
+# structures of at most this many instructions also get the straight pipeline (each part of a sample in a loop of
+# its own; render.wgsl's ``straight``): on an H200 it drew the rows of 1 and 5 in 0.57 to 0.62 of the unrolled
+# pipeline's time and the row of 20 in 1.4 times it; on lavapipe the rows of 1 and 5 in 1.2 to 1.5 times
+# (docs/performance.md, ninth session). The race decides, per device.
+STRAIGHT_INSTRUCTIONS = 8
 UNIFORM_BYTES = 1 << 16  # WebGPU's default maxUniformBufferBindingSize
 CACHE = 32  # pipelines kept, least recently used dropped first
 
@@ -284,9 +290,12 @@ def kinds_source(program: Program) -> str:
     return shaders.source("render.wgsl", values={"primitive_distance": prims})
 
 
-def source(program: Program) -> str:
-    """``render.wgsl`` with ``program``'s structure unrolled in place of the interpreter."""
-    return shaders.source("render.wgsl", values=scene_code(program), swap={"scene.wgsl": "unrolled.wgsl"})
+def source(program: Program, straight: bool = False) -> str:
+    """``render.wgsl`` with ``program``'s structure unrolled in place of the interpreter; ``straight``: each
+    part of a sample (the march, the normal, the shadow, the occlusion) in a loop of its own rather than
+    the phases' one loop."""
+    return shaders.source("render.wgsl", values={**scene_code(program), "straight": str(straight).lower()},
+                          swap={"scene.wgsl": "unrolled.wgsl"})
 
 
 @dataclass
@@ -307,7 +316,9 @@ class Specialiser:
     uses (any size: its key is that set of kinds, so adding a node of a kind already there keeps it), which
     then stand in for the interpreter (the narrowed one where it is built); and, for at most
     MAX_INSTRUCTIONS, ``unrolled``, the fold as straight-line code (its key the whole structure), drawn
-    where the race says it beats the (narrowed) kinds pipeline (or, until that is built, the interpreter).
+    where the race says it beats the (narrowed) kinds pipeline (or, until that is built, the interpreter);
+    and, for at most STRAIGHT_INSTRUCTIONS, ``straight``, the same code with each part of a sample in a
+    loop of its own, drawn where the race says it beats the winner of that race.
 
     ``constants``: the render pipeline's override constants (those of ``scene.wgsl`` left out) and
     ``interpreter``: the interpreter's (all of them); ``warm`` draws a pixel with a new pipeline on the
@@ -324,10 +335,10 @@ class Specialiser:
         self.entries: OrderedDict[tuple[str, bytes], _Entry] = OrderedDict()
         self._lock = threading.Lock()
         self._program: Program | None = None
-        self._keys: dict[str, bytes | None] = {KINDS: None, NARROW: None, UNROLLED: None}
+        self._keys: dict[str, bytes | None] = {KINDS: None, NARROW: None, UNROLLED: None, STRAIGHT: None}
         self._since = 0.0
         self.narrow = True  # False: no narrowed kinds pipeline is built (the benchmark's copper:generic)
-        # id of each pipeline built: (KINDS or UNROLLED, the data bindings it reads, whether it is a fused
+        # id of each pipeline built: (its kind, the data bindings it reads, whether it is a fused
         # twin): what it binds
         self._built: dict[int, tuple[str, set[int], bool]] = {}
 
@@ -338,6 +349,7 @@ class Specialiser:
         keys = {KINDS: kinds_key(program) if program.count else None,
                 NARROW: narrow_key(program) if program.count and self.narrow else None,
                 UNROLLED: structure(program) if 0 < program.count <= MAX_INSTRUCTIONS else None}
+        keys[STRAIGHT] = keys[UNROLLED] if program.count <= STRAIGHT_INSTRUCTIONS else None
         if keys != self._keys or self._program is None:
             self._since = time.perf_counter()
         self._program, self._keys = program, keys
@@ -352,16 +364,23 @@ class Specialiser:
         base = self._ready(self._entry(KINDS, build))
         base = narrow or base
         entry = self._entry(UNROLLED, build)
+        loops = self._entry(STRAIGHT, build)  # (built beside it: raced against the winner of its race)
         special = self._ready(entry)
         if special is None:
             return base
         if entry.faster is None or entry.against is not base:
             entry.faster, entry.against = bool(self.race(special, base)), base
-        return special if entry.faster else base
+        best = special if entry.faster else base
+        straight = self._ready(loops)
+        if straight is None:
+            return best
+        if loops.faster is None or loops.against is not best:
+            loops.faster, loops.against = bool(self.race(straight, best)), best
+        return straight if loops.faster else best
 
     def settle(self, timeout: float | None = None) -> wgpu.GPUComputePipeline | None:
         """Build (now, whatever the clock) and measure the current structure's pipelines, waiting for them."""
-        for variant in (NARROW, KINDS, UNROLLED):
+        for variant in (NARROW, KINDS, UNROLLED, STRAIGHT):
             entry = self._entry(variant, True)
             for future in () if entry is None else (entry.future, entry.twin or entry.future):
                 try:
@@ -389,7 +408,8 @@ class Specialiser:
         return self._ready(_Entry(entry.twin)) if entry.twin is not None else None
 
     def variant(self, pipeline: wgpu.GPUComputePipeline | None) -> str | None:
-        """KINDS, NARROW or UNROLLED for a pipeline this specialiser built, else None (the interpreter)."""
+        """KINDS, NARROW, UNROLLED or STRAIGHT for a pipeline this specialiser built, else None (the
+        interpreter)."""
         return self._built.get(id(pipeline), (None,))[0]
 
     def is_fused(self, pipeline: wgpu.GPUComputePipeline) -> bool:
@@ -399,7 +419,7 @@ class Specialiser:
     def bind_entries(self, pipeline: wgpu.GPUComputePipeline, scene_entries: list[dict]) -> list[dict]:
         """The scene's bind group entries (``SceneBuffers.entries``) as ``pipeline`` binds them."""
         variant = self.variant(pipeline)
-        if variant == UNROLLED:
+        if variant in UNROLLED_KINDS:
             return bind_entries(scene_entries)
         if variant in (KINDS, NARROW):  # the interpreter's own buffers, and the data buffers of the scene's kinds
             core = {SCENE_BINDINGS.numbers[n] for n in ("insts", "scene_info", "cells", "mods")}
@@ -423,13 +443,13 @@ class Specialiser:
                 self.entries.move_to_end((variant, key))
             elif build:
                 # generated here: the worker then only compiles
-                code = source(program) if variant == UNROLLED else kinds_source(program)
+                code = source(program, variant == STRAIGHT) if variant in UNROLLED_KINDS else kinds_source(program)
                 # the kinds pipeline keeps the code of the modifier kinds the scene uses, and only theirs
                 mods = modifier_records.kinds_mask(program.modifiers)
-                overrides = {} if variant == UNROLLED else {
+                overrides = {} if variant in UNROLLED_KINDS else {
                     "MODIFIERS": float(mods != 0), "MOD_KINDS": float(mods),
                     **(narrowing(program) if variant == NARROW else {})}
-                data = set() if variant == UNROLLED else data_bindings(program)
+                data = set() if variant in UNROLLED_KINDS else data_bindings(program)
                 build = code, variant, overrides, data
                 entry = self.entries[variant, key] = _Entry(_builder.submit(self._build, *build), build=build)
                 while len(self.entries) > CACHE:
@@ -441,7 +461,7 @@ class Specialiser:
         # wgpu-py 0.32's create_compute_pipeline_async creates the pipeline synchronously on wgpu-native,
         # so the worker thread is what keeps the compile off the frame
         module = self.device.create_shader_module(label=f"render-{variant}", code=code)
-        constants = self.constants if variant == UNROLLED else {**self.interpreter, **overrides}
+        constants = self.constants if variant in UNROLLED_KINDS else {**self.interpreter, **overrides}
         pipeline = self.device.create_compute_pipeline(layout="auto", compute={
             "module": module, "entry_point": entry_point, "constants": constants})
         self._built[id(pipeline)] = variant, data, entry_point == "fused"  # (before the warm-up draw, which binds it)

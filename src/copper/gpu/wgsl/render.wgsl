@@ -518,6 +518,64 @@ fn render_pixel(gid: vec2u) {
     var sh = Shadow(ro, rd, 0.0, 0.0, 1.0, vec3f(0.0), vec3f(-1.0), 0.0);
     var occ = 0.0;            // the occlusion's sum
     var missed = t > t_end;
+$$ if straight
+    // (a scene unrolled in place of the interpreter: its distance is a few lines of straight code, so each
+    // part marches in a loop of its own. The phases' one loop pays, at every step of every lane, for the
+    // bookkeeping of all of them: a sphere's pixels took 2.4x the seed-compute mode's on an H200. The same
+    // operations in the same order as the phases' loop below: the same bits.)
+    if (!missed) {
+        loop {
+            let d = scene_distance(ro + rd * t);
+            steps++;
+            let spent = steps >= params.max_steps && d < pixel_angle * t && t + d <= t_end;
+            if (d < 1e-4 * t + 1e-6 * size || spent) {
+                t += d;
+                hit = true;
+                p = ro + rd * t;
+                h = 1e-4 * t + 1e-6 * size;
+                break;
+            }
+            t += d;
+            if (t > t_end || steps >= params.max_steps) {
+                missed = true;
+                break;
+            }
+        }
+    }
+    if (missed && t_floor < far()) {
+        t = t_floor;
+        hit = true;
+        on_floor = true;
+        p = ro + rd * t;
+        n = floor_normal(ro);
+    } else if (hit && SHADE) {
+        for (var i = 0u; i < 4u; i++) {
+            n += tap(i) * scene_distance(p + tap(i) * h);
+        }
+        n = normalize(n);
+    }
+    if (hit && SHADE) {
+        sh = begin_shadow(p, n, t, on_floor);
+        steps = 0u;
+        while (sh.t < sh.t_max) {
+            shadow_step(&sh, scene_distance(sh.origin + sh.dir * sh.t));
+            steps++;
+            if (sh.res < sh.dark || sh.t >= sh.t_max || steps >= SHADOW_STEPS) {
+                break;
+            }
+        }
+        if (takes_occlusion(p, on_floor)) {
+            for (var i = 0u; i < AO_TAPS; i++) {
+                let q = p + n * ao_tap(i);
+                var d = scene_distance(q);
+                if (flag(FLAG_FLOOR)) {
+                    d = min(d, abs(q.y - params.scale.w));  // the floor occludes too
+                }
+                occ += max(ao_tap(i) - d, 0.0);
+            }
+        }
+    }
+$$ else
     loop {
         if (missed) {
             // the scene is not hit: the floor, if the ray meets it, with its shadow; else the sky
@@ -598,6 +656,7 @@ fn render_pixel(gid: vec2u) {
             }
         }
     }
+$$ endif
     let shadow = select(1.0, shadow_factor(sh.res), hit && wants_shadow(p, n));
     let ao = occlusion(occ);
     if (on_floor) {
