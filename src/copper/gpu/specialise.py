@@ -79,7 +79,7 @@ MAX_INSTRUCTIONS = 64  # larger structures are never specialised (docs/performan
 # (docs/performance.md, ninth session). The race decides, per device.
 STRAIGHT_INSTRUCTIONS = 8
 UNIFORM_BYTES = 1 << 16  # WebGPU's default maxUniformBufferBindingSize
-CACHE = 32  # pipelines kept, least recently used dropped first
+CACHE = 48  # pipelines kept, least recently used dropped first (about 12 small structures of four)
 
 _OP_NAMES = {code: f"OP_{name.upper()}" for name, code in OP_CODES.items()}
 _HARD = {OP_CODES["union"]: "min({a}, {d})", OP_CODES["subtract"]: "max({a}, -({d}))",
