@@ -31,7 +31,7 @@ VARIANTS = {
 }
 # over-relaxed sphere tracing (Keinert et al. 2014): march steps of 1.2 d, back to the plain step where the
 # stride's sphere and the last one part (lavapipe's counts: 12 % fewer march steps, 4 % fewer evaluations)
-MARCH_HIT = """            if (d < 1e-4 * t + 1e-6 * size || spent) {"""
+MARCH_HIT = """            if (march_hits(d, t, steps, t_end, pixel_angle, size)) {"""
 MARCH_ON = """            } else {
                 t += d;
                 missed = t > t_end || steps >= params.max_steps;
@@ -43,7 +43,7 @@ VARIANTS["relaxed"] = [
                 t += prev_d - stride;
                 stride = 0.0;
                 omega = 1.0;
-            } else if (d < 1e-4 * t + 1e-6 * size || spent) {"""),
+            } else if (march_hits(d, t, steps, t_end, pixel_angle, size)) {"""),
     (MARCH_ON, """            } else {
                 stride = select(d, omega * d, t + omega * d <= t_end);
                 prev_d = d;

@@ -496,6 +496,30 @@ fn render(@builtin(workgroup_id) wg: vec3u, @builtin(local_invocation_id) lid: v
     }
 }
 
+// The march's tolerance at distance t along the ray (size: the scene's): a step shorter is a hit, and the
+// normal's taps are this far off the hit point
+fn hit_tolerance(t: f32, size: f32) -> f32 {
+    return 1e-4 * t + 1e-6 * size;
+}
+
+// Whether the march ends in a hit at t, the scene d away after `steps` steps: within the tolerance, or out of
+// steps within the pixel's footprint of a surface (a plane seen edge on, whose steps shrink towards the
+// horizon)
+fn march_hits(d: f32, t: f32, steps: u32, t_end: f32, pixel_angle: f32, size: f32) -> bool {
+    let spent = steps >= params.max_steps && d < pixel_angle * t && t + d <= t_end;
+    return d < hit_tolerance(t, size) || spent;
+}
+
+// Whether the shadow march ends after `steps` steps
+fn shadow_ends(sh: Shadow, steps: u32) -> bool {
+    return sh.res < sh.dark || sh.t >= sh.t_max || steps >= SHADOW_STEPS;
+}
+
+// The distance an occlusion tap at q finds, the scene d away: the floor occludes too
+fn occluder_distance(q: vec3f, d: f32) -> f32 {
+    return select(d, min(d, abs(q.y - params.scale.w)), flag(FLAG_FLOOR));
+}
+
 // One sample of pixel gid, with the scene
 fn render_pixel(gid: vec2u) {
     let ray = pixel_ray(gid);
@@ -527,12 +551,11 @@ $$ if straight
         loop {
             let d = scene_distance(ro + rd * t);
             steps++;
-            let spent = steps >= params.max_steps && d < pixel_angle * t && t + d <= t_end;
-            if (d < 1e-4 * t + 1e-6 * size || spent) {
+            if (march_hits(d, t, steps, t_end, pixel_angle, size)) {
                 t += d;
                 hit = true;
                 p = ro + rd * t;
-                h = 1e-4 * t + 1e-6 * size;
+                h = hit_tolerance(t, size);
                 break;
             }
             t += d;
@@ -560,18 +583,14 @@ $$ if straight
         while (sh.t < sh.t_max) {
             shadow_step(&sh, scene_distance(sh.origin + sh.dir * sh.t));
             steps++;
-            if (sh.res < sh.dark || sh.t >= sh.t_max || steps >= SHADOW_STEPS) {
+            if (shadow_ends(sh, steps)) {
                 break;
             }
         }
         if (takes_occlusion(p, on_floor)) {
             for (var i = 0u; i < AO_TAPS; i++) {
                 let q = p + n * ao_tap(i);
-                var d = scene_distance(q);
-                if (flag(FLAG_FLOOR)) {
-                    d = min(d, abs(q.y - params.scale.w));  // the floor occludes too
-                }
-                occ += max(ao_tap(i) - d, 0.0);
+                occ += max(ao_tap(i) - occluder_distance(q, scene_distance(q)), 0.0);
             }
         }
     }
@@ -615,19 +634,16 @@ $$ else
             q = p + n * ao_tap(steps);
         }
         var d = scene_distance(q);
-        if (phase == PHASE_AO && flag(FLAG_FLOOR)) {
-            d = min(d, abs(q.y - params.scale.w));  // the floor occludes too
+        if (phase == PHASE_AO) {
+            d = occluder_distance(q, d);
         }
         if (phase == PHASE_MARCH) {
             steps++;
-            // out of steps within the pixel's footprint of a surface (a plane seen edge on, whose steps
-            // shrink towards the horizon) is a hit too
-            let spent = steps >= params.max_steps && d < pixel_angle * t && t + d <= t_end;
-            if (d < 1e-4 * t + 1e-6 * size || spent) {
+            if (march_hits(d, t, steps, t_end, pixel_angle, size)) {
                 t += d;  // one more step: the hit point lands on the surface to second order
                 hit = true;
                 p = ro + rd * t;
-                h = 1e-4 * t + 1e-6 * size;
+                h = hit_tolerance(t, size);
                 phase = select(PHASE_DONE, PHASE_NORMAL, SHADE);
             } else {
                 t += d;
@@ -643,7 +659,7 @@ $$ else
         } else if (phase == PHASE_SHADOW) {
             shadow_step(&sh, d);
             steps++;
-            if (sh.res < sh.dark || sh.t >= sh.t_max || steps >= SHADOW_STEPS) {
+            if (shadow_ends(sh, steps)) {
                 phase = PHASE_AO;
                 steps = 0u;
             }
