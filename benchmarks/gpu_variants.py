@@ -26,8 +26,7 @@ VARIANTS = {
     # a finer world grid (the shader as it is)
     "cells-32": [],
     # without the box floor of primitives below a non-uniform scale (FLAG_BOXED): what its test costs
-    "unboxed": [("return boxed_distance(i, primitive_distance(kind, node_local(i, p), insts[i].p0) * insts[i].misc.x, "
-                 "p);", "return primitive_distance(kind, node_local(i, p), insts[i].p0) * insts[i].misc.x;")],
+    "unboxed": [("return boxed_distance(i, own_distance(i, kind, p), p);", "return own_distance(i, kind, p);")],
 }
 # over-relaxed sphere tracing (Keinert et al. 2014): march steps of 1.2 d, back to the plain step where the
 # stride's sphere and the last one part (lavapipe's counts: 12 % fewer march steps, 4 % fewer evaluations)
