@@ -501,15 +501,19 @@ class Renderer:
                 draw(repeat)
                 return time.perf_counter() - t0
             return seconds
+        each = None  # (what one more frame of the base adds, where it was timed at the size raced)
         for whole in (False, True):
             params["size"] = size
             draws = [self._offscreen(p, size, params) for p in (base or self.pipeline, special)]
             for draw in draws:  # both warmed up
                 draw()
-            if whole or w * h <= size[0] * size[1] or self._each(timed(draws[0]))[1] >= self.RACE_WHOLE_SECONDS:
+            if whole or w * h <= size[0] * size[1]:
                 break
-            size = (w, h)
-        return self._faster(*map(timed, draws))
+            each = self._each(timed(draws[0]))[1]
+            if each >= self.RACE_WHOLE_SECONDS:
+                break
+            size, each = (w, h), None
+        return self._faster(*map(timed, draws), each=each)
 
     def _each(self, seconds) -> tuple[float, float]:
         """A frame's timing drawn once (``seconds(repeat)``: submitted and waited for), and what each frame
@@ -519,14 +523,15 @@ class Renderer:
             return one, one
         return one, max((seconds(8) - one) / 7, one / self.RACE_REPEAT)
 
-    def _faster(self, base, other) -> bool:
+    def _faster(self, base, other, each: float | None = None) -> bool:
         """Whether ``other`` draws faster than ``base`` (each a function of a repeat count giving seconds):
         RACE_ROUNDS timings of each, interleaved, each repeating the frame as many times as fill about
-        RACE_SECONDS (at most RACE_REPEAT, from what a frame of ``base`` adds: :meth:`_each`), least times
-        compared:
+        RACE_SECONDS (at most RACE_REPEAT, from what a frame of ``base`` adds: ``each``, else :meth:`_each`),
+        least times compared:
         on a shared machine other work only ever adds to a frame, and the median of five still picked the
         slower one under a load of 9 (docs/performance.md)."""
-        repeat = int(min(self.RACE_REPEAT, max(1, self.RACE_SECONDS // max(self._each(base)[1], 1e-6))))
+        each = self._each(base)[1] if each is None else each
+        repeat = int(min(self.RACE_REPEAT, max(1, self.RACE_SECONDS // max(each, 1e-6))))
         times = [[], []]
         for r in range(self.RACE_ROUNDS):
             for j in (0, 1) if r % 2 else (1, 0):
